@@ -60,7 +60,12 @@ int core_lut2_set(core_lut2 *t, const double *x, int nx, const double *y, int ny
 }
 
 /* Segment i with x[i] <= v < x[i+1] and the fraction along it; clamped, so
- * f is in [0, 1]. n == 1 gives i = 0, f = 0. */
+ * f is in [0, 1]. n == 1 gives i = 0, f = 0.
+ *
+ * Inside the table i is the number of inner breakpoints x[1..n-2] at or below v (the
+ * breakpoints increase strictly, so that count is the segment a bisection finds): the
+ * comparisons are independent of each other, without the chain of dependent loads and
+ * branches of a bisection, which at these sizes (<= CORE_LUT_MAX) costs more. */
 static int segment(const double *x, int n, double v, double *f)
 {
 	if (n == 1 || !(v > x[0])) { /* NaN lands here too: f = 0 */
@@ -71,14 +76,9 @@ static int segment(const double *x, int n, double v, double *f)
 		*f = 1.0;
 		return n - 2;
 	}
-	int lo = 0, hi = n - 1;
-	while (hi - lo > 1) {
-		int mid = (lo + hi) / 2;
-		if (x[mid] <= v)
-			lo = mid;
-		else
-			hi = mid;
-	}
+	int lo = 0;
+	for (int i = 1; i < n - 1; i++)
+		lo += x[i] <= v;
 	*f = (v - x[lo]) / (x[lo + 1] - x[lo]);
 	return lo;
 }

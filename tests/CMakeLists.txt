@@ -23,6 +23,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 include(core.cmake)
 include(steering.cmake)
+include(steering_fastpath.cmake)
 include(tires.cmake)
 include(engine.cmake)
 include(vehicle.cmake)

@@ -1,0 +1,276 @@
+/*
+ * The fast paths of the steering sub-step against their plain reference formulas, bit for
+ * bit: the lookup tables' segment search (core/lut.c) against a bisection, and LuGre's
+ * g(v) without exp() where it rounds to Fc (steering/lugre.c) against the formula with
+ * exp() at every call. A difference in a single bit fails.
+ */
+#include "lut.h"
+#include "steering.h"
+#include "test.h"
+
+#include <float.h>
+#include <stdint.h>
+
+static int same_bits(double a, double b)
+{
+	uint64_t ua, ub;
+	memcpy(&ua, &a, sizeof ua);
+	memcpy(&ub, &b, sizeof ub);
+	return ua == ub;
+}
+
+/* xorshift64*: deterministic test inputs */
+static uint64_t rng_state = 0x9e3779b97f4a7c15u;
+static double rnd(void)
+{
+	rng_state ^= rng_state >> 12;
+	rng_state ^= rng_state << 25;
+	rng_state ^= rng_state >> 27;
+	return (double)((rng_state * 0x2545f4914f6cdd1du) >> 11) * 0x1p-53;
+}
+
+/* ---- the reference tables: bisection, as core/lut.c had it ---- */
+
+static int ref_segment(const double *x, int n, double v, double *f)
+{
+	if (n == 1 || !(v > x[0])) {
+		*f = 0.0;
+		return 0;
+	}
+	if (v >= x[n - 1]) {
+		*f = 1.0;
+		return n - 2;
+	}
+	int lo = 0, hi = n - 1;
+	while (hi - lo > 1) {
+		int mid = (lo + hi) / 2;
+		if (x[mid] <= v)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	*f = (v - x[lo]) / (x[lo + 1] - x[lo]);
+	return lo;
+}
+
+static double ref_lut1(const core_lut1 *t, double x)
+{
+	if (isnan(x))
+		return NAN;
+	double f;
+	int i = ref_segment(t->x, t->n, x, &f);
+	if (f == 0.0)
+		return t->y[i];
+	if (f == 1.0)
+		return t->y[i + 1];
+	return t->y[i] + (t->y[i + 1] - t->y[i]) * f;
+}
+
+static double ref_lut2(const core_lut2 *t, double x, double y)
+{
+	if (isnan(x) || isnan(y))
+		return NAN;
+	double fx, fy;
+	int ix = ref_segment(t->x, t->nx, x, &fx);
+	int iy = ref_segment(t->y, t->ny, y, &fy);
+	int nx = t->nx;
+	int ix1 = t->nx > 1 ? ix + 1 : ix, iy1 = t->ny > 1 ? iy + 1 : iy;
+	double z00 = t->z[iy * nx + ix], z10 = t->z[iy * nx + ix1];
+	double z01 = t->z[iy1 * nx + ix], z11 = t->z[iy1 * nx + ix1];
+	double a = fx == 0.0 ? z00 : fx == 1.0 ? z10 : z00 + (z10 - z00) * fx;
+	double b = fx == 0.0 ? z01 : fx == 1.0 ? z11 : z01 + (z11 - z01) * fx;
+	return fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy;
+}
+
+/* Breakpoints: uniform, or strictly increasing with random gaps spanning 1e-6..1e3. */
+static void axis(double *x, int n, int uniform)
+{
+	double v = -50.0 + 100.0 * rnd();
+	for (int i = 0; i < n; i++) {
+		x[i] = v;
+		v += uniform ? 0.5 : pow(10.0, -6.0 + 9.0 * rnd());
+	}
+}
+
+/* Query points: every breakpoint exactly, its neighbours one ulp off, beyond both
+ * ends, NaN and random points inside. */
+static int queries(const double *x, int n, double *q)
+{
+	int k = 0;
+	for (int i = 0; i < n; i++) {
+		q[k++] = x[i];
+		q[k++] = nextafter(x[i], -INFINITY);
+		q[k++] = nextafter(x[i], INFINITY);
+	}
+	q[k++] = x[0] - 1e9;
+	q[k++] = x[n - 1] + 1e9;
+	q[k++] = -INFINITY;
+	q[k++] = INFINITY;
+	q[k++] = NAN;
+	for (int i = 0; i < 40; i++)
+		q[k++] = x[0] + (x[n - 1] - x[0]) * rnd();
+	return k;
+}
+
+static int lut1_matches_bisection(void)
+{
+	for (int n = 1; n <= CORE_LUT_MAX; n++) {
+		for (int trial = 0; trial < 20; trial++) {
+			double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+			axis(x, n, trial % 2);
+			for (int i = 0; i < n; i++)
+				y[i] = -10.0 + 20.0 * rnd();
+			core_lut1 t;
+			core_err e;
+			ENSURE(core_lut1_set(&t, x, y, n, &e) == CORE_OK);
+			double q[3 * CORE_LUT_MAX + 50];
+			int nq = queries(x, n, q);
+			for (int k = 0; k < nq; k++) {
+				double a = core_lut1_eval(&t, q[k]), b = ref_lut1(&t, q[k]);
+				if (!same_bits(a, b) && !(isnan(a) && isnan(b))) {
+					printf("n %d, x = %.17g: %.17g vs bisection %.17g\n", n,
+					       q[k], a, b);
+					ENSURE(0);
+				}
+			}
+		}
+	}
+	return 0;
+}
+
+static int lut2_matches_bisection(void)
+{
+	static const int sizes[][2] = {{1, 1}, {1, 5}, {6, 1},  {2, 2},   {15, 6},
+	                               {7, 4}, {3, 9}, {32, 2}, {32, 32}, {16, 8}};
+	for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+		int nx = sizes[s][0], ny = sizes[s][1];
+		for (int trial = 0; trial < 6; trial++) {
+			double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+			static double z[CORE_LUT_MAX * CORE_LUT_MAX];
+			axis(x, nx, trial % 2);
+			axis(y, ny, trial / 2 % 2);
+			for (int i = 0; i < nx * ny; i++)
+				z[i] = -100.0 + 200.0 * rnd();
+			static core_lut2 t;
+			core_err e;
+			ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
+			double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+			int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+			for (int i = 0; i < nqx; i++)
+				for (int j = 0; j < nqy; j++) {
+					double a = core_lut2_eval(&t, qx[i], qy[j]);
+					double b = ref_lut2(&t, qx[i], qy[j]);
+					if (!same_bits(a, b) && !(isnan(a) && isnan(b))) {
+						printf("%dx%d at (%.17g, %.17g): %.17g vs %.17g\n",
+						       nx, ny, qx[i], qy[j], a, b);
+						ENSURE(0);
+					}
+				}
+		}
+	}
+	return 0;
+}
+
+/* ---- LuGre: reference step, exp() at every call (seed 001 eqs. 1-2, as lugre.c) ---- */
+
+typedef struct ref_lugre {
+	double fc, fs, vs_inv, s0, s1, s2, load_coeff, z;
+} ref_lugre;
+
+static double ref_g(const ref_lugre *l, double v, double load)
+{
+	double fc = l->fc, fs = l->fs;
+	if (l->load_coeff != 0.0) {
+		double add = l->load_coeff * fabs(load);
+		fc += add;
+		fs += add;
+	}
+	double x = v * l->vs_inv;
+	return fc + (fs - fc) * exp(-x * x);
+}
+
+static double ref_step(ref_lugre *l, double v, double load, double dt)
+{
+	double g = ref_g(l, v, load);
+	if (!(g > 0.0)) {
+		l->z = 0.0;
+		return l->s2 * v;
+	}
+	double z0 = l->z;
+	double a = l->s0 * fabs(v) * dt / g;
+	double z = (z0 + v * dt) / (1.0 + a);
+	double zmax = g / l->s0;
+	if (z > zmax)
+		z = zmax;
+	else if (z < -zmax)
+		z = -zmax;
+	double zdot = (z - z0) / dt;
+	l->z = z;
+	return l->s0 * z + l->s1 * zdot + l->s2 * v;
+}
+
+/* Friction values (Fc, Fs, vs, sigma0, sigma1, sigma2, load coefficient): the shipped
+ * elements, Fs = Fc, Fs < Fc, Fc = 0, Fs = 0, Fs - Fc near Fc's rounding, a huge hump,
+ * sigma1 = 0 with and without load. */
+static const double fr[][7] = {
+        {0.15, 0.2, 0.05, 300.0, 0.5, 0.0, 0.0},
+        {0.1, 0.12, 0.05, 100.0, 0.2, 0.0, 0.0},
+        {250.0, 300.0, 0.002, 2e6, 1000.0, 0.0, 0.02},
+        {2.0, 2.4, 0.25, 100.0, 0.0, 0.0, 0.0},
+        {2.0, 2.5, 0.02, 3000.0, 30.0, 0.0, 0.0},
+        {1.0, 1.0, 0.01, 1000.0, 1.0, 0.5, 0.0},
+        {1.0, 1.0, 0.01, 1000.0, 1.0, 0.5, 0.05},
+        {3.0, 1.0, 0.01, 1000.0, 1.0, 0.0, 0.0},
+        {0.0, 1.0, 0.01, 1000.0, 1.0, 0.0, 0.0},
+        {1.0, 0.0, 0.01, 1000.0, 1.0, 0.0, 0.1},
+        {1.0, 1.0 + 0x1p-45, 0.01, 1000.0, 1.0, 0.0, 0.0},
+        {1.0, 1.0 + 0x1p-52, 0.01, 1000.0, 1.0, 0.0, 0.3},
+        {1e-3, 1e6, 0.01, 1e5, 1.0, 0.0, 0.0},
+        {250.0, 300.0, 0.002, 2e6, 0.0, 35.0, 0.02},
+        {0.0, 0.0, 0.01, 100.0, 0.0, 2.0, 0.0},
+};
+
+static int lugre_matches_formula_bitwise(void)
+{
+	for (size_t c = 0; c < sizeof fr / sizeof fr[0]; c++) {
+		const double *p = fr[c];
+		steer_lugre l;
+		if (p[6] != 0.0) {
+			steer_rack_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
+			steer_lugre_init_rack(&l, &d);
+		} else {
+			steer_rot_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5]};
+			steer_lugre_init_rot(&l, &d);
+		}
+		ref_lugre r = {p[0], p[1], 1.0 / p[2], p[3], p[4], p[5], p[6], 0.0};
+		/* a sweep of velocities in Stribeck units across the exp() threshold, signs
+		 * both ways, with loads; the state carries over as in a run */
+		for (int k = 0; k < 20000; k++) {
+			double u = k < 10000 ? 12.0 * rnd() : 40.0 * rnd() - 20.0;
+			double v = (k & 1 ? -u : u) * p[2];
+			if (k % 97 == 0)
+				v = 0.0;
+			double load = k % 3 == 0 ? 0.0 : 5000.0 * (rnd() - 0.5);
+			double dt = k % 5 == 0 ? 1e-3 : 1e-4;
+			double fa = steer_lugre_step(&l, v, load, dt);
+			double fb = ref_step(&r, v, load, dt);
+			double sa = steer_lugre_steady(&l, v, load);
+			double g = ref_g(&r, v, load);
+			double sb = g * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0)) + r.s2 * v;
+			if (!same_bits(fa, fb) || !same_bits(l.z, r.z) || !same_bits(sa, sb)) {
+				printf("case %zu step %d v %.17g load %.17g: F %.17g vs %.17g, z "
+				       "%.17g vs %.17g, steady %.17g vs %.17g\n",
+				       c, k, v, load, fa, fb, l.z, r.z, sa, sb);
+				ENSURE(0);
+			}
+		}
+	}
+	return 0;
+}
+
+static const test_case cases[] = {
+        {"lut1_matches_bisection", lut1_matches_bisection},
+        {"lut2_matches_bisection", lut2_matches_bisection},
+        {"lugre_matches_formula_bitwise", lugre_matches_formula_bitwise},
+};
+TEST_MAIN(cases)
