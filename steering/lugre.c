@@ -20,7 +20,33 @@
  */
 #include "steer_private.h"
 
+#include <float.h>
 #include <math.h>
+
+/* exp(-x^2) underflows to exactly 0 beyond x^2 = 746 (27 Stribeck velocities). */
+#define LUGRE_X2_UNDERFLOW 746.0
+
+/* The x^2 = (v/vs)^2 beyond which Fc + (Fs - Fc) exp(-x^2) rounds to Fc exactly, so g(v)
+ * needs no exp() call there (the same bits without it). With d = |Fs - Fc| the product
+ * d exp(-x^2) is then at most Fc 2^-56 (1 + 2^-51) (exp() and the product each within an
+ * ulp), below Fc 2^-54 < ulp(Fc) / 2, so the sum rounds back to Fc. With load dependence
+ * Fc and Fs both grow by the same add >= 0: Fc + add only grows, and d moves by at most
+ * (Fs + Fc + 2 add) 2^-52, which the 2^-50 (Fs + Fc) floor on d keeps inside the margin.
+ * Fs = Fc gives d = 0 and g = Fc always. Anything else keeps the underflow bound. */
+static double lugre_x2_fc(double fc, double fs, double load_coeff)
+{
+	double d = fabs(fs - fc);
+	double x2 = LUGRE_X2_UNDERFLOW;
+	if (!(fc >= DBL_MIN) || !isfinite(fs) || !(fs >= 0.0) || !(load_coeff >= 0.0) ||
+	    !isfinite(fc + fs))
+		return x2;
+	if (d == 0.0)
+		return -1.0; /* g = Fc for every v */
+	if (!(d >= 0x1p-50 * (fs + fc)))
+		return x2;
+	double t = log(d / fc) + 56.0 * log(2.0); /* d exp(-t) = Fc 2^-56 */
+	return t < x2 ? t : x2;
+}
 
 void steer_lugre_init_rot(steer_lugre *l, const steer_rot_friction_def *d)
 {
@@ -31,6 +57,7 @@ void steer_lugre_init_rot(steer_lugre *l, const steer_rot_friction_def *d)
 	l->sigma1 = d->damping_nm_s_rad;
 	l->sigma2 = d->viscous_nm_s_rad;
 	l->load_coeff = 0.0;
+	l->x2_fc = lugre_x2_fc(l->fc, l->fs, 0.0);
 	l->z = 0.0;
 }
 
@@ -43,6 +70,7 @@ void steer_lugre_init_rack(steer_lugre *l, const steer_rack_friction_def *d)
 	l->sigma1 = d->damping_n_s_m;
 	l->sigma2 = d->viscous_n_s_m;
 	l->load_coeff = d->load_coeff;
+	l->x2_fc = lugre_x2_fc(l->fc, l->fs, l->load_coeff);
 	l->z = 0.0;
 }
 
@@ -56,9 +84,8 @@ static double lugre_g(const steer_lugre *l, double v, double load)
 		fs += add;
 	}
 	double x = v * l->vs_inv;
-	/* exp(-x^2) underflows to exactly 0 beyond x^2 = 746 (27 Stribeck
-	 * velocities): the same result without the call */
-	if (x * x > 746.0)
+	/* beyond x2_fc the sum below rounds to fc: the same result without the call */
+	if (x * x > l->x2_fc)
 		return fc;
 	return fc + (fs - fc) * exp(-x * x); /* seed 001 eq. 1 */
 }
@@ -85,7 +112,8 @@ double steer_lugre_step(steer_lugre *l, double v, double load, double dt_s)
 		z = zmax;
 	else if (z < -zmax)
 		z = -zmax;
-	double zdot = (z - z0) / dt_s;
 	l->z = z;
+	/* sigma1 = 0: 0 * (z - z0) has the value and sign of 0 * zdot, without the division */
+	double zdot = l->sigma1 == 0.0 && dt_s > 0.0 ? z - z0 : (z - z0) / dt_s;
 	return l->sigma0 * z + l->sigma1 * zdot + l->sigma2 * v; /* seed 001 eq. 1 */
 }

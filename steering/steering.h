@@ -230,6 +230,7 @@ typedef struct steer_output {
 /* Runtime LuGre element (lugre.c). */
 typedef struct steer_lugre {
 	double fc, fs, vs_inv, sigma0, sigma1, sigma2, load_coeff;
+	double x2_fc; /* (v/vs)^2 beyond which g(v) rounds to Fc exactly (lugre.c) */
 	double z;
 } steer_lugre;
 
