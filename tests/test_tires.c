@@ -4,6 +4,8 @@
 #include "road.h"
 #include "test.h"
 #include "tire.h"
+#include "tire_grid.h"
+#include "tire_grid_ref.h"
 
 #include <float.h>
 #include <stdlib.h>
@@ -1383,6 +1385,37 @@ static int contact_geometry_on_flat_road(void)
 	return 0;
 }
 
+/* ---- the tyre step against the code before the performance pass ---- */
+
+/* 23040 points (6 tyre variants x speed, slip angle, slip ratio, load, camber, friction;
+ * tests/tire_grid.h), three steps each: the checksums of every output channel equal those
+ * the code before the performance pass of 2026-12-13 gave (tests/tire_grid_ref.h) to 1e-12
+ * of the channel's summed magnitude: the rewrites changed round-off at most. */
+static int forces_match_reference_grid(void)
+{
+	static double s[TIRE_GRID_DEFS][TIRE_GRID_OUT][3];
+	int bad;
+	tire_grid_checksums(s, &bad);
+	ENSURE(bad == tire_grid_ref_bad);
+	int fail = 0;
+	for (int k = 0; k < TIRE_GRID_DEFS; k++)
+		for (int j = 0; j < TIRE_GRID_OUT; j++) {
+			const double *r = tire_grid_ref[k][j];
+			double tol = 1e-12 * r[2];
+			for (int m = 0; m < 3; m++)
+				if (!(fabs(s[k][j][m] - r[m]) <= tol)) {
+					printf("tyre %d, output %d, sum %d: %.17g vs reference "
+					       "%.17g "
+					       "(difference %.3g of %.3g)\n",
+					       k, j, m, s[k][j][m], r[m], fabs(s[k][j][m] - r[m]),
+					       r[2]);
+					fail = 1;
+				}
+		}
+	ENSURE(!fail);
+	return 0;
+}
+
 static const test_case cases[] = {
         {"linear_force_is_k_alpha_with_iso_sign", linear_force_is_k_alpha_with_iso_sign},
         {"linear_saturation_limits_force", linear_saturation_limits_force},
@@ -1419,6 +1452,7 @@ static const test_case cases[] = {
         {"road_friction_patches", road_friction_patches},
         {"road_from_params", road_from_params},
         {"contact_geometry_on_flat_road", contact_geometry_on_flat_road},
+        {"forces_match_reference_grid", forces_match_reference_grid},
 };
 
 TEST_MAIN(cases)

@@ -36,6 +36,7 @@ steerlab_add_test_program(test_tires
 		road_friction_patches
 		road_from_params
 		contact_geometry_on_flat_road
+		forces_match_reference_grid
 )
 # count the allocations of the steerlab code (step_allocates_nothing)
 target_link_options(test_tires PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
@@ -43,6 +44,12 @@ target_link_options(test_tires PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,-
 # Benchmark command (not a test): build/<preset>/tests/bench_tires [repetitions]
 add_executable(bench_tires bench_tires.c)
 target_link_libraries(bench_tires PRIVATE steerlab_tires steerlab_core)
+
+# tire_grid_gen: writes tests/tire_grid_ref.h, the checksums of the tyre grid of
+# forces_match_reference_grid as the code it is built against computes them (a tool: run
+# it on the old code to take a new reference).
+add_executable(tire_grid_gen tire_grid_gen.c)
+target_link_libraries(tire_grid_gen PRIVATE steerlab_tires steerlab_core)
 
 # tire_curve: a .tir file's characteristic values and curves (a tool; its
 # end-to-end checks below run it on the shipped file and on a bad one).
