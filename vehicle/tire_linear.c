@@ -239,9 +239,14 @@ int veh_tire_forces(const veh_tire_def *def, veh_tire_state *st, const veh_tire_
 		double k_eq = copysign(p * (c.fx_peak_n / c.kx_n), kappa);
 		fx = pure_fx(&c, k_eq) * wx;
 		fy = pure_fy(&c, a_eq) * wy;
-		/* guard: shifts can lift a pure curve above its peak */
-		double r = (fx / c.fx_peak_n) * (fx / c.fx_peak_n) +
-		           (fy / c.fy_peak_n) * (fy / c.fy_peak_n);
+		/* guard: shifts can lift a pure curve above its peak. The product form (no
+		 * division, a 1e-9 margin far above its rounding) clears the usual case
+		 * without forming r, which decides only beyond it. */
+		double qx = fx * c.fy_peak_n, qy = fy * c.fx_peak_n, pp = c.fx_peak_n * c.fy_peak_n;
+		double r = qx * qx + qy * qy < (1.0 - 1e-9) * (pp * pp)
+		                   ? 0.0
+		                   : (fx / c.fx_peak_n) * (fx / c.fx_peak_n) +
+		                             (fy / c.fy_peak_n) * (fy / c.fy_peak_n);
 		if (r > 1.0) {
 			double k = 1.0 / sqrt(r);
 			fx *= k;

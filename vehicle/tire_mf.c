@@ -55,14 +55,12 @@ static double fz0_eff(const veh_tire_def *def)
 	return def->mf.fnomin_n * def->mf.lfzo; /* Fz0' (eq. 4.E1) */
 }
 
-void veh_tire_mf_eval_values(const veh_tire_def *def, double fz_n, double gamma_rad,
-                             double mu_scale, veh_tire_mf_values *v)
+/* The characteristic values at load fz_n, with fz0 = Fz0', fzc the clamped load and dfz
+ * its normalised change (eq. 4.E2a), which tire_curves_mf forms once for all its uses. */
+static void mf_values(const veh_tire_def *def, double fz_n, double fz0, double fzc, double dfz,
+                      double gamma_rad, double mu_scale, veh_tire_mf_values *v)
 {
 	const veh_tire_mf *m = &def->mf;
-	double fz0 = fz0_eff(def);
-	/* Load used in the coefficients is clamped to the file's range. */
-	double fzc = clampd(fz_n, m->fzmin_n, m->fzmax_n);
-	double dfz = (fzc - fz0) / fz0; /* eq. 4.E2a */
 	double g = gamma_rad, g2 = gamma_rad * gamma_rad;
 
 	/* Longitudinal, pure slip (eqs. 4.E9-4.E18), camber on mu only. */
@@ -99,6 +97,17 @@ void veh_tire_mf_eval_values(const veh_tire_def *def, double fz_n, double gamma_
 	v->by = (v->cy * v->dy != 0.0) ? v->ky_n_rad / (v->cy * v->dy) : 0.0;
 }
 
+void veh_tire_mf_eval_values(const veh_tire_def *def, double fz_n, double gamma_rad,
+                             double mu_scale, veh_tire_mf_values *v)
+{
+	const veh_tire_mf *m = &def->mf;
+	double fz0 = fz0_eff(def);
+	/* Load used in the coefficients is clamped to the file's range. */
+	double fzc = clampd(fz_n, m->fzmin_n, m->fzmax_n);
+	double dfz = (fzc - fz0) / fz0; /* eq. 4.E2a */
+	mf_values(def, fz_n, fz0, fzc, dfz, gamma_rad, mu_scale, v);
+}
+
 void tire_curves_mf(tire_curves *c, const veh_tire_def *def, double fz_n, double gamma_rad,
                     double mu_scale)
 {
@@ -107,9 +116,10 @@ void tire_curves_mf(tire_curves *c, const veh_tire_def *def, double fz_n, double
 	c->gamma_rad = gamma_rad;
 	c->mu_scale = mu_scale;
 	c->s = def->saturation;
-	veh_tire_mf_eval_values(def, fz_n, gamma_rad, mu_scale, &c->mf);
 	double fz0 = fz0_eff(def);
-	c->dfz = (clampd(fz_n, def->mf.fzmin_n, def->mf.fzmax_n) - fz0) / fz0;
+	double fzc = clampd(fz_n, def->mf.fzmin_n, def->mf.fzmax_n);
+	c->dfz = (fzc - fz0) / fz0; /* eq. 4.E2a */
+	mf_values(def, fz_n, fz0, fzc, c->dfz, gamma_rad, mu_scale, &c->mf);
 	c->ky_n_rad = fabs(c->mf.ky_n_rad);
 	/* Lateral relaxation length follows the load as the cornering stiffness
 	 * does (PAC2002 / MF 6.1: sigma_alpha = PTY1 sin(2 atan(Fz / (PTY2 Fz0)))
@@ -119,7 +129,7 @@ void tire_curves_mf(tire_curves *c, const veh_tire_def *def, double fz_n, double
 	if (def->mf.pty1 > 0.0 && def->mf.pty2 > 0.0) {
 		/* sin(2 atan x) = 2x / (1 + x^2) with x = Fz / q, q = PTY2 Fz0:
 		 * the ratio to x0 = 1 / PTY2 is Fz (q^2 + Fz0^2) / (Fz0 (q^2 + Fz^2)) */
-		double f = clampd(fz_n, def->mf.fzmin_n, def->mf.fzmax_n);
+		double f = fzc;
 		double q = def->mf.pty2 * fz0;
 		c->sigma_scale = f * (q * q + fz0 * fz0) / (fz0 * (q * q + f * f));
 		if (c->sigma_scale < 1e-3)
@@ -146,7 +156,8 @@ double tire_curves_fy(const tire_curves *c, double alpha_rad)
 	double ey = v->ey * (1.0 - (m->pey3 + m->pey4 * c->gamma_rad) * sgn(ay));
 	if (ey > 1.0)
 		ey = 1.0;
-	return magic(v->by * c->s, v->cy, v->dy / c->s, ey, ay) + v->svy; /* eq. 4.E19 */
+	double d = c->s > 0.0 ? c->fy_peak_n : v->dy / c->s;   /* D / s, formed by tire_curves_mf */
+	return magic(v->by * c->s, v->cy, d, ey, ay) + v->svy; /* eq. 4.E19 */
 }
 
 double tire_curves_fx(const tire_curves *c, double kappa)
@@ -159,7 +170,8 @@ double tire_curves_fx(const tire_curves *c, double kappa)
 	double ex = v->ex * (1.0 - m->pex4 * sgn(kx));
 	if (ex > 1.0)
 		ex = 1.0;
-	return magic(v->bx * c->s, v->cx, v->dx / c->s, ex, kx) + v->svx; /* eq. 4.E9 */
+	double d = c->s > 0.0 ? c->fx_peak_n : v->dx / c->s;   /* D / s, formed by tire_curves_mf */
+	return magic(v->bx * c->s, v->cx, d, ex, kx) + v->svx; /* eq. 4.E9 */
 }
 
 double tire_curves_mz(const tire_curves *c, double alpha_rad, double fy_n, double *trail_m,
