@@ -97,14 +97,11 @@ double core_lut1_eval(const core_lut1 *t, double x)
 	return t->y[i] + (t->y[i + 1] - t->y[i]) * f;
 }
 
-double core_lut2_eval(const core_lut2 *t, double x, double y)
+/* The bilinear blend at x on row segment (iy, fy). */
+static double lut2_blend(const core_lut2 *t, double x, int iy, double fy)
 {
-	CORE_ASSERT(t && t->nx >= 1 && t->ny >= 1);
-	if (isnan(x) || isnan(y))
-		return NAN;
-	double fx, fy;
+	double fx;
 	int ix = segment(t->x, t->nx, x, &fx);
-	int iy = segment(t->y, t->ny, y, &fy);
 	int nx = t->nx;
 	int ix1 = t->nx > 1 ? ix + 1 : ix, iy1 = t->ny > 1 ? iy + 1 : iy;
 	double z00 = t->z[iy * nx + ix], z10 = t->z[iy * nx + ix1];
@@ -112,4 +109,29 @@ double core_lut2_eval(const core_lut2 *t, double x, double y)
 	double a = fx == 0.0 ? z00 : fx == 1.0 ? z10 : z00 + (z10 - z00) * fx;
 	double b = fx == 0.0 ? z01 : fx == 1.0 ? z11 : z01 + (z11 - z01) * fx;
 	return fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy;
+}
+
+double core_lut2_eval(const core_lut2 *t, double x, double y)
+{
+	CORE_ASSERT(t && t->nx >= 1 && t->ny >= 1);
+	if (isnan(x) || isnan(y))
+		return NAN;
+	double fy;
+	int iy = segment(t->y, t->ny, y, &fy);
+	return lut2_blend(t, x, iy, fy);
+}
+
+void core_lut2_y_segment(const core_lut2 *t, double y, core_lut_seg *sy)
+{
+	CORE_ASSERT(t && t->nx >= 1 && t->ny >= 1);
+	sy->is_nan = isnan(y);
+	sy->i = segment(t->y, t->ny, y, &sy->f);
+}
+
+double core_lut2_eval_seg(const core_lut2 *t, double x, const core_lut_seg *sy)
+{
+	CORE_ASSERT(t && t->nx >= 1 && t->ny >= 1);
+	if (isnan(x) || sy->is_nan)
+		return NAN;
+	return lut2_blend(t, x, sy->i, sy->f);
 }

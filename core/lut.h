@@ -30,4 +30,15 @@ int core_lut2_set(core_lut2 *t, const double *x, int nx, const double *y, int ny
 double core_lut1_eval(const core_lut1 *t, double x);
 double core_lut2_eval(const core_lut2 *t, double x, double y);
 
+/* The y segment of a 2-D table at y, found once for many x at the same y (a table of
+ * speed at the 10 steering sub-steps of one vehicle step): core_lut2_eval_seg(t, x, &sy)
+ * after core_lut2_y_segment(t, y, &sy) is core_lut2_eval(t, x, y), bit for bit. */
+typedef struct core_lut_seg {
+	int i;      /* segment */
+	double f;   /* fraction along it, [0, 1] */
+	int is_nan; /* y was NaN: every evaluation is NaN */
+} core_lut_seg;
+void core_lut2_y_segment(const core_lut2 *t, double y, core_lut_seg *sy);
+double core_lut2_eval_seg(const core_lut2 *t, double x, const core_lut_seg *sy);
+
 #endif

@@ -50,11 +50,29 @@
 
 #include <math.h>
 
+/* The speed enters the boost and return tables as their y axis and the damping through
+ * its speed scale; the vehicle holds the speed over its 10 sub-steps, so these are found
+ * once per speed (the same bits as evaluating them each time: core_lut2_eval_seg). The
+ * tables are the system's own copy (s->def), fixed after steer_init, which zeroes the
+ * cache. */
+static void speed_parts(steer_system *s, double speed_m_s)
+{
+	if (s->ctl_speed_ok && speed_m_s == s->ctl_speed_m_s)
+		return;
+	const steer_def *d = &s->def;
+	core_lut2_y_segment(&d->assist.boost_nm, speed_m_s, &s->ctl_boost_seg);
+	core_lut2_y_segment(&d->active_return.target_rad_s, speed_m_s, &s->ctl_return_seg);
+	s->ctl_damping_scale = core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
+	s->ctl_speed_m_s = speed_m_s;
+	s->ctl_speed_ok = !isnan(speed_m_s);
+}
+
 double steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm,
                          double tbar_nm, double speed_m_s)
 {
 	const steer_def *d = &s->def;
 	double t = 0.0;
+	speed_parts(s, speed_m_s);
 	double tas_pa = tas_nm; /* the TAS torque the boost table sees */
 	if (!STEER_OFF(s, STEER_FX_ASSIST_COMPENSATOR)) {
 		s->comp_rate_nm_s =
@@ -64,15 +82,17 @@ double steer_eps_control(steer_system *s, double theta_s, double rate_s, double 
 			tas_pa = tas_nm + s->comp_c * s->comp_rate_nm_s; /* C(s) T_TAS, see top */
 	}
 	if (!STEER_OFF(s, STEER_FX_POWER_ASSIST))
-		t += d->assist.gain * core_lut2_eval(&d->assist.boost_nm, tas_pa, speed_m_s);
+		t += d->assist.gain *
+		     core_lut2_eval_seg(&d->assist.boost_nm, tas_pa, &s->ctl_boost_seg);
 	if (!STEER_OFF(s, STEER_FX_ACTIVE_RETURN)) {
-		double target = core_lut2_eval(&d->active_return.target_rad_s, theta_s, speed_m_s);
+		double target = core_lut2_eval_seg(&d->active_return.target_rad_s, theta_s,
+		                                   &s->ctl_return_seg);
 		t += (target - rate_s) * d->active_return.gain_nm_s_rad *
 		     core_lut1_eval(&d->active_return.fade, fabs(tas_nm)); /* eq. 16 */
 	}
 	if (!STEER_OFF(s, STEER_FX_ACTIVE_DAMPING))
 		t += d->active_damping.gain * core_lut1_eval(&d->active_damping.torque_nm, rate_s) *
-		     core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
+		     s->ctl_damping_scale;
 	if (!STEER_OFF(s, STEER_FX_FRICTION_COMP))
 		t += d->friction_comp.gain * steer_lugre_step(&s->fr_comp, rate_s, 0.0, d->dt_s);
 	const double lim = d->motor.max_torque_nm;

@@ -277,6 +277,11 @@ typedef struct steer_system {
 	double comp_tas_prev_nm,
 	        comp_rate_nm_s; /* assist compensator: last TAS, its filtered rate */
 	steer_lugre fr_col, fr_tb, fr_rack, fr_kp, fr_comp;
+	/* eps_control.c: the speed-only parts of the EPS tables at ctl_speed_m_s (valid
+	 * when ctl_speed_ok), reused while the speed stays (the vehicle's sub-steps) */
+	int ctl_speed_ok;
+	double ctl_speed_m_s, ctl_damping_scale;
+	core_lut_seg ctl_boost_seg, ctl_return_seg;
 	long long steps;
 } steer_system;
 

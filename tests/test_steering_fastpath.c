@@ -171,6 +171,75 @@ static int lut2_matches_bisection(void)
 	return 0;
 }
 
+/* core_lut2_y_segment + core_lut2_eval_seg is core_lut2_eval, bit for bit. */
+static int lut2_y_segment_reuse_is_exact(void)
+{
+	static const int sizes[][2] = {{1, 1}, {4, 1}, {1, 6}, {15, 6}, {7, 4}, {32, 32}};
+	for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+		int nx = sizes[s][0], ny = sizes[s][1];
+		double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+		static double z[CORE_LUT_MAX * CORE_LUT_MAX];
+		axis(x, nx, 0);
+		axis(y, ny, 1);
+		for (int i = 0; i < nx * ny; i++)
+			z[i] = -100.0 + 200.0 * rnd();
+		static core_lut2 t;
+		core_err e;
+		ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
+		double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+		int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+		for (int j = 0; j < nqy; j++) {
+			core_lut_seg sy;
+			core_lut2_y_segment(&t, qy[j], &sy);
+			for (int i = 0; i < nqx; i++) {
+				double a = core_lut2_eval_seg(&t, qx[i], &sy);
+				double b = core_lut2_eval(&t, qx[i], qy[j]);
+				ENSURE(same_bits(a, b) || (isnan(a) && isnan(b)));
+			}
+		}
+	}
+	return 0;
+}
+
+/* The EPS controller keeps the speed-only table parts while the speed stays: a run with
+ * the speed held over 10 steps at a time (as the vehicle's sub-steps) gives the same bits
+ * as the same run with those parts formed afresh at every step. */
+static int eps_speed_parts_reuse_is_exact(void)
+{
+	char path[600];
+	snprintf(path, sizeof path, "%s/steering/eps_car.cfg", STEERLAB_ASSETS_DIR);
+	steer_def d;
+	core_err e;
+	ENSURE(steer_def_load(path, &d, &e) == CORE_OK);
+	static steer_system a, b;
+	steer_init(&a, &d);
+	steer_init(&b, &d);
+	steer_input in;
+	memset(&in, 0, sizeof in);
+	in.mode = STEER_DRIVE_ANGLE;
+	in.feedback = STEER_FEEDBACK_RACK_FORCE;
+	double assist_max = 0.0;
+	for (int k = 0; k < 40000; k++) {
+		double t = k * d.dt_s;
+		/* 0 to 45 m/s and back, a new value every 10 steps, NaN-free */
+		in.speed_m_s = 22.5 - 22.5 * cos(0.3 * (double)(k / 10) * d.dt_s * 10.0);
+		in.sw_angle_rad = 1.2 * sin(2.0 * CORE_PI * 0.5 * t);
+		in.sw_rate_rad_s = 1.2 * 2.0 * CORE_PI * 0.5 * cos(2.0 * CORE_PI * 0.5 * t);
+		in.rack_force_n = -3000.0 * sin(2.0 * CORE_PI * 0.5 * t - 0.3);
+		steer_output oa, ob;
+		b.ctl_speed_ok = 0; /* formed afresh */
+		ENSURE(steer_step(&a, &in, &oa) == CORE_OK);
+		ENSURE(steer_step(&b, &in, &ob) == CORE_OK);
+		ENSURE(same_bits(oa.sw_torque_nm, ob.sw_torque_nm));
+		ENSURE(same_bits(oa.assist_torque_nm, ob.assist_torque_nm));
+		ENSURE(same_bits(oa.rack_pos_m, ob.rack_pos_m));
+		assist_max = fmax(assist_max, fabs(oa.assist_torque_nm));
+	}
+	printf("largest assist torque %.2f N m\n", assist_max);
+	ENSURE(assist_max > 1.0); /* the tables took part */
+	return 0;
+}
+
 /* ---- LuGre: reference step, exp() at every call (seed 001 eqs. 1-2, as lugre.c) ---- */
 
 typedef struct ref_lugre {
@@ -271,6 +340,8 @@ static int lugre_matches_formula_bitwise(void)
 static const test_case cases[] = {
         {"lut1_matches_bisection", lut1_matches_bisection},
         {"lut2_matches_bisection", lut2_matches_bisection},
+        {"lut2_y_segment_reuse_is_exact", lut2_y_segment_reuse_is_exact},
+        {"eps_speed_parts_reuse_is_exact", eps_speed_parts_reuse_is_exact},
         {"lugre_matches_formula_bitwise", lugre_matches_formula_bitwise},
 };
 TEST_MAIN(cases)
