@@ -28,10 +28,11 @@
 
 /* The x^2 = (v/vs)^2 beyond which Fc + (Fs - Fc) exp(-x^2) rounds to Fc exactly, so g(v)
  * needs no exp() call there (the same bits without it). With d = |Fs - Fc| the product
- * d exp(-x^2) is then at most Fc 2^-56 (1 + 2^-51) (exp() and the product each within an
- * ulp), below Fc 2^-54 < ulp(Fc) / 2, so the sum rounds back to Fc. With load dependence
- * Fc and Fs both grow by the same add >= 0: Fc + add only grows, and d moves by at most
- * (Fs + Fc + 2 add) 2^-52, which the 2^-50 (Fs + Fc) floor on d keeps inside the margin.
+ * d exp(-x^2) is then Fc 2^-56 at most (to within the rounding of log(), exp() and the
+ * product), a quarter of Fc 2^-54 < ulp(Fc) / 2, so the sum rounds back to Fc. With load
+ * dependence Fc and Fs both grow by the same add >= 0: Fc + add only grows, and d moves
+ * by at most (Fs + Fc + 2 add) 2^-52, which the 2^-50 (Fs + Fc) floor on d keeps inside the
+ * margin.
  * Fs = Fc gives d = 0 and g = Fc always. Anything else keeps the underflow bound. */
 static double lugre_x2_fc(double fc, double fs, double load_coeff)
 {
