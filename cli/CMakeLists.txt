@@ -1,31 +1,41 @@
-add_executable(steerlab
+# Two executables from the same sources (main.c explains why): steerlab-gfx
+# has every command; steerlab leaves out the drawing libraries and runs the
+# commands that draw (render, demo, drive --view) in steerlab-gfx.
+set(STEERLAB_CLI_SOURCES
 	main.c
-	cmd_demo.c
 	cmd_bench.c
 	cmd_run.c
 	cmd_engines.c
 	cmd_drive.c
-	cmd_drive_view.c
 	cmd_timing.c
-	cmd_render.c
 	cmd_analysis.c
 )
-target_compile_definitions(steerlab PRIVATE
-	STEERLAB_VERSION="${PROJECT_VERSION}"
-	STEERLAB_ASSETS_DIR="${STEERLAB_ASSETS_DIR}")
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
-target_link_libraries(steerlab PRIVATE steerlab_vehicle steerlab_steering steerlab_core
-	PkgConfig::PLPLOT)
-target_link_libraries(steerlab PRIVATE steerlab_haptics steerlab_steering steerlab_core)
-target_link_libraries(steerlab PRIVATE steerlab_steering steerlab_render steerlab_core)
-target_link_libraries(steerlab PRIVATE steerlab_analysis)
-install(TARGETS steerlab)
-# The CAN rigs, when the CAN backends are built (haptics/candrive.cmake).
-if(EXISTS ${CMAKE_SOURCE_DIR}/haptics/cia402.h)
-	target_compile_definitions(steerlab PRIVATE STEERLAB_HAVE_CANDRIVE=1)
-endif()
-# The vehicle model, when the vehicle is built (else drive runs the bench model).
-if(TARGET steerlab_vehicle)
-	target_link_libraries(steerlab PRIVATE steerlab_vehicle)
-	target_compile_definitions(steerlab PRIVATE STEERLAB_HAVE_VEHICLE=1)
-endif()
+
+function(steerlab_cli target)
+	target_compile_definitions(${target} PRIVATE
+		STEERLAB_VERSION="${PROJECT_VERSION}"
+		STEERLAB_ASSETS_DIR="${STEERLAB_ASSETS_DIR}")
+	target_link_libraries(${target} PRIVATE steerlab_vehicle steerlab_haptics
+		steerlab_analysis steerlab_steering steerlab_core PkgConfig::PLPLOT)
+	# The CAN rigs, when the CAN backends are built (haptics/candrive.cmake).
+	if(EXISTS ${CMAKE_SOURCE_DIR}/haptics/cia402.h)
+		target_compile_definitions(${target} PRIVATE STEERLAB_HAVE_CANDRIVE=1)
+	endif()
+	# The vehicle model, when the vehicle is built (else drive runs the bench model).
+	if(TARGET steerlab_vehicle)
+		target_compile_definitions(${target} PRIVATE STEERLAB_HAVE_VEHICLE=1)
+	endif()
+endfunction()
+
+add_executable(steerlab ${STEERLAB_CLI_SOURCES})
+target_compile_definitions(steerlab PRIVATE STEERLAB_LIGHT=1)
+steerlab_cli(steerlab)
+
+add_executable(steerlab-gfx ${STEERLAB_CLI_SOURCES} cmd_demo.c cmd_drive_view.c cmd_render.c)
+steerlab_cli(steerlab-gfx)
+target_link_libraries(steerlab-gfx PRIVATE steerlab_render)
+# steerlab runs steerlab-gfx from its own folder: build them together.
+add_dependencies(steerlab steerlab-gfx)
+
+install(TARGETS steerlab steerlab-gfx)

@@ -1,13 +1,24 @@
 /*
  * steerlab: the command. Each subcommand lives in its own cmd_NAME.c and is
  * listed once in the table below.
+ *
+ * Two executables are built from this file. steerlab-gfx has every command.
+ * steerlab (STEERLAB_LIGHT) leaves out the ones that draw (render, demo,
+ * drive --view) and hands them to steerlab-gfx beside it, with the same
+ * arguments: the drawing libraries (OSMesa with its LLVM, libav, SDL2) take
+ * 0.15-0.25 s to load and relocate at every start on this machine, longer
+ * than a whole 10 s maneuver on the massless engine. Without them steerlab
+ * starts in a few milliseconds.
  */
 #include "commands.h"
 
+#include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef STEERLAB_VERSION
 #define STEERLAB_VERSION "0.0.0"
@@ -16,8 +27,18 @@
 #define STEERLAB_ASSETS_DIR "assets"
 #endif
 
+#ifdef STEERLAB_LIGHT
+/* the commands that draw run in steerlab-gfx (see the top of the file) */
+#define GFX(fn)   NULL
+#define DRIVE_RUN cmd_drive_run
+#else
+#define GFX(fn)   fn
+#define DRIVE_RUN cmd_drive_view_run
+#endif
+
 static const cli_command commands[] = {
-        {"demo", "the default job: bench, a maneuver, both engines, a replay video", cmd_demo_run},
+        {"demo", "the default job: bench, a maneuver, both engines, a replay video",
+         GFX(cmd_demo_run)},
         {"bench", "steering systems on a test bench: static test and frequency responses",
          cmd_bench_run},
         {"run", "a maneuver on a vehicle (ODE or massless-link engine): trace and summary",
@@ -27,11 +48,11 @@ static const cli_command commands[] = {
         {"drive",
          "drive on the rig (sim, CANopen, ODrive, evdev wheel): the wheel steers, the motor "
          "renders the torque",
-         cmd_drive_view_run},
+         DRIVE_RUN},
         {"timing", "the servo loop's timing table (seed 000 Table 3) at 1, 2 and 4 kHz",
          cmd_timing_run},
         {"render", "a replay video of a trace, rendered off-screen (OSMesa, H.264/VP9)",
-         cmd_render_run},
+         GFX(cmd_render_run)},
         {"compare", "model against a measurement: fit %, errors, steering feel, where it fails",
          cmd_compare_run},
         {"diagnose",
@@ -76,6 +97,49 @@ const char *cli_vehicle_path(const char *name_or_path, char *buf, unsigned cap)
 	return buf;
 }
 
+#ifdef STEERLAB_LIGHT
+/* Runs the command in steerlab-gfx, the executable beside this one. Returns
+ * only when that fails. */
+static int run_gfx(char **argv)
+{
+	char path[PATH_MAX];
+	ssize_t n = readlink("/proc/self/exe", path, sizeof path - 1);
+	if (n <= 0) {
+		fprintf(stderr, "steerlab: cannot find its own executable (/proc/self/exe): %s\n",
+		        strerror(errno));
+		return CLI_FAIL;
+	}
+	path[n] = '\0';
+	char *slash = strrchr(path, '/');
+	const char *gfx = "steerlab-gfx";
+	if (!slash || (size_t)(slash + 1 - path) + strlen(gfx) + 1 > sizeof path) {
+		fprintf(stderr, "steerlab: unexpected executable path '%s'\n", path);
+		return CLI_FAIL;
+	}
+	strcpy(slash + 1, gfx);
+	fflush(stdout);
+	execv(path, argv);
+	fprintf(stderr,
+	        "steerlab: '%s' draws, and runs in %s, which could not be started: %s "
+	        "(it is built beside steerlab: cmake --build --preset release)\n",
+	        argv[1], path, strerror(errno));
+	return CLI_FAIL;
+}
+
+/* drive draws only with --view */
+static int needs_gfx(const cli_command *c, int argc, char **argv)
+{
+	if (!c->run)
+		return 1;
+	if (c->run != cmd_drive_run)
+		return 0;
+	for (int i = 2; i < argc; i++)
+		if (!strcmp(argv[i], "--view"))
+			return 1;
+	return 0;
+}
+#endif
+
 int main(int argc, char **argv)
 {
 	if (argc < 2) {
@@ -91,9 +155,15 @@ int main(int argc, char **argv)
 		printf("steerlab %s\n", STEERLAB_VERSION);
 		return CLI_OK;
 	}
-	for (int i = 0; i < n_commands; i++)
-		if (!strcmp(name, commands[i].name))
-			return commands[i].run(argc - 1, argv + 1);
+	for (int i = 0; i < n_commands; i++) {
+		if (strcmp(name, commands[i].name))
+			continue;
+#ifdef STEERLAB_LIGHT
+		if (needs_gfx(&commands[i], argc, argv))
+			return run_gfx(argv);
+#endif
+		return commands[i].run(argc - 1, argv + 1);
+	}
 	fprintf(stderr, "steerlab: unknown command '%s' (see 'steerlab --help')\n", name);
 	return CLI_USAGE;
 }
