@@ -87,6 +87,7 @@ typedef struct mls_node {
 	int row[ENG_MAX_GROUP_ROWS];
 	int pos; /* position in the elimination order */
 	int eliminated;
+	int plain; /* body whose pivot is its bare mass block (no Schur update reaches it) */
 	int nnb; /* later neighbours, by elimination position */
 	int nb[ENG_MAX_NEIGH];
 	int nb_off[ENG_MAX_NEIGH]; /* block (nb, this): nb.n x this.n, row-major */
@@ -383,6 +384,14 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 			}
 		nd->nupd = s->nupd - nd->upd0;
 	}
+	/* a body none of whose updates lands on its pivot keeps the block
+	 * diagonal mass block m I (+) I_world: elim() takes the short way */
+	for (int k = 0; k < s->nn; k++)
+		s->node[k].plain = !s->node[k].is_group;
+	for (int u = 0; u < s->nupd; u++)
+		for (int k = 0; k < s->nn; k++)
+			if (s->upd[u].tgt == s->node[k].diag_off)
+				s->node[k].plain = 0;
 	/* where each group's Jacobian goes */
 	for (int g = w->nb; g < s->nn; g++) {
 		mls_node *gn = &s->node[g];
@@ -414,10 +423,25 @@ static inline __attribute__((always_inline)) int elim(eng_world *w, eng_mls *s, 
 {
 	double *F = s->F;
 	double *D = F + nd->diag_off, v[ENG_MAX_GROUP_ROWS], id[ENG_MAX_GROUP_ROWS];
-	/* D = L diag(d) L^T in place (L unit lower, below the diagonal) */
-	for (int j = 0; j < n; j++) {
+	/* A plain body's pivot is m I (+) I_world: L is the identity on the
+	 * linear part and has no linear-angular coupling, so only the 3 x 3
+	 * angular block is factored and W = B L^-T only touches the angular
+	 * columns. The skipped operations all subtract exact zeros: the result
+	 * is bit for bit the general path's. */
+	const int plain = n == 6 && nd->plain;
+	const int j0 = plain ? 3 : 0;
+	for (int j = 0; j < j0; j++) {
 		double dj = D[j * n + j];
-		for (int c = 0; c < j; c++) {
+		if (!(fabs(dj) > 0.0) || !isfinite(dj))
+			return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
+			                   w->body[nd->body].name);
+		nd->d[j] = dj;
+		id[j] = 1.0 / dj;
+	}
+	/* D = L diag(d) L^T in place (L unit lower, below the diagonal) */
+	for (int j = j0; j < n; j++) {
+		double dj = D[j * n + j];
+		for (int c = j0; c < j; c++) {
 			v[c] = D[j * n + c] * nd->d[c];
 			dj -= D[j * n + c] * v[c];
 		}
@@ -440,28 +464,23 @@ static inline __attribute__((always_inline)) int elim(eng_world *w, eng_mls *s, 
 		id[j] = idj; /* kept for the Schur updates and V below */
 		for (int i = j + 1; i < n; i++) {
 			double x = D[i * n + j];
-			for (int c = 0; c < j; c++)
+			for (int c = j0; c < j; c++)
 				x -= D[i * n + c] * v[c];
 			D[i * n + j] = x * idj;
 		}
 	}
 	/* W = B L^-T for every later neighbour, the rows of B independent: row
 	 * by row, with the n (a constant here) columns inner and unrolled; each
-	 * entry sees its subtractions in the same order as column by column.
-	 * The zero entries of L (between the linear and angular part of an
-	 * untouched mass block) are skipped. */
+	 * entry sees its subtractions in the same order as column by column. */
 	for (int a = 0; a < nd->nnb; a++) {
 		int m = s->node[nd->nb[a]].n;
 		double *B = F + nd->nb_off[a];
 		for (int r = 0; r < m; r++) {
 			double *br = B + r * n;
-			for (int c = 1; c < n; c++) {
+			for (int c = j0 + 1; c < n; c++) {
 				double x = br[c];
-				for (int c2 = 0; c2 < c; c2++) {
-					double l = D[c * n + c2];
-					if (l != 0.0)
-						x -= l * br[c2];
-				}
+				for (int c2 = j0; c2 < c; c2++)
+					x -= D[c * n + c2] * br[c2];
 				br[c] = x;
 			}
 		}
