@@ -595,8 +595,9 @@ static inline __attribute__((always_inline)) void fwd(const eng_mls *s, const ml
 	const double *F = s->F;
 	double *xk = x + nd->vec_off;
 	const double *D = F + nd->diag_off;
-	for (int j = 1; j < n; j++)
-		for (int c = 0; c < j; c++)
+	const int j0 = n == 6 && nd->plain ? 3 : 0; /* elim(): L is the identity there */
+	for (int j = j0 + 1; j < n; j++)
+		for (int c = j0; c < j; c++)
 			xk[j] -= D[j * n + c] * xk[c];
 	for (int a = 0; a < nd->nnb; a++) {
 		const mls_node *ni = &s->node[nd->nb[a]];
@@ -631,7 +632,8 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 			for (int c = 0; c < n; c++)
 				xk[c] -= V[r * n + c] * xi[r];
 	}
-	for (int j = n - 1; j >= 0; j--)
+	const int j0 = n == 6 && nd->plain ? 3 : 0;
+	for (int j = n - 1; j >= j0; j--)
 		for (int i = j + 1; i < n; i++)
 			xk[j] -= D[i * n + j] * xk[i];
 }
