@@ -16,6 +16,8 @@ set(STEERLAB_CLI_CASES
 	bench_vehicle_file
 	bench_perf
 	bench_default_runs_everything
+	light_without_drawing_libraries
+	gfx_missing_named
 )
 foreach(c ${STEERLAB_CLI_CASES})
 	add_test(NAME cli.${c}

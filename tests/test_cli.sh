@@ -20,6 +20,26 @@ case "$case_name" in
 help)
 	run --help; expect_rc 0; expect_out "bench"
 	run bench --help; expect_rc 0; expect_out "usage: steerlab bench"; expect_out "--sensor-stiffness" ;;
+light_without_drawing_libraries)
+	# steerlab itself needs none of the drawing libraries (cli/main.c), and
+	# hands the commands that draw to steerlab-gfx beside it
+	needed=$(readelf -d "$bin" | grep NEEDED) || fail "readelf failed"
+	for lib in OSMesa avcodec avformat SDL2 swscale; do
+		echo "$needed" | grep -q "$lib" && fail "steerlab links $lib"
+	done
+	readelf -d "$(dirname "$bin")/steerlab-gfx" | grep NEEDED | grep -q OSMesa ||
+		fail "steerlab-gfx does not link OSMesa"
+	run render --help; expect_rc 0; expect_out "usage: steerlab render"
+	run demo --help; expect_rc 0; expect_out "demo" ;;
+gfx_missing_named)
+	# a steerlab copied away from its steerlab-gfx says what is missing
+	mkdir -p "$tmp/lonely"; cp "$bin" "$tmp/lonely/steerlab"
+	"$tmp/lonely/steerlab" render nosuch.csv >"$out" 2>"$err"; rc=$?
+	expect_rc 1; expect_err "steerlab-gfx"; expect_err "could not be started"
+	"$tmp/lonely/steerlab" drive --view --nosuch >"$out" 2>"$err"; rc=$?
+	expect_rc 1; expect_err "steerlab-gfx"
+	"$tmp/lonely/steerlab" run --help >"$out" 2>"$err"; rc=$?
+	expect_rc 0; expect_out "usage: steerlab run" ;;
 unknown_command)
 	run nosuch; expect_rc 2; expect_err "unknown command 'nosuch'" ;;
 bench_unknown_subcommand)
