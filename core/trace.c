@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 tr_trace *tr_create(void)
 {
@@ -15,8 +16,34 @@ void tr_destroy(tr_trace *t)
 	if (!t)
 		return;
 	for (int i = 0; i < t->n_channels; i++)
-		free(t->ch[i].v);
+		if (t->own[i])
+			free(t->ch[i].v);
+	free(t->block);
 	free(t);
+}
+
+/* Memory for the values. A large block is asked for in transparent huge
+ * pages where the kernel offers them: on this project's machines a 4 KiB
+ * page costs some 10-50 us to fault in the first time (a virtual machine),
+ * so a 10 s run's 4 MB of trace took ~1000 faults; in 2 MiB pages it takes
+ * two. Contents are uninitialised, as malloc's. */
+#define TR_HUGE ((size_t)2 << 20)
+static double *values_alloc(size_t n)
+{
+	size_t bytes = n * sizeof(double);
+	if (n && bytes / n != sizeof(double))
+		return NULL;
+#ifdef MADV_HUGEPAGE
+	if (bytes >= TR_HUGE) {
+		void *p = NULL;
+		bytes = (bytes + TR_HUGE - 1) / TR_HUGE * TR_HUGE;
+		if (posix_memalign(&p, TR_HUGE, bytes))
+			return NULL;
+		(void)madvise(p, bytes, MADV_HUGEPAGE); /* advice: fine if refused */
+		return p;
+	}
+#endif
+	return malloc(bytes ? bytes : sizeof(double));
 }
 
 static int name_ok(const char *s)
@@ -53,9 +80,10 @@ int tr_add_channel(tr_trace *t, const char *quantity, const char *unit, core_err
 	tr_channel *c = &t->ch[t->n_channels];
 	memset(c, 0, sizeof *c);
 	if (t->cap > 0) {
-		c->v = malloc(t->cap * sizeof(double));
+		c->v = values_alloc(t->cap);
 		if (!c->v)
 			return core_errorf(e, CORE_ENOMEM, "channel %s: out of memory", quantity);
+		t->own[t->n_channels] = 1;
 		for (size_t i = 0; i < t->n_samples; i++)
 			c->v[i] = NAN; /* a channel added late was not measured before */
 	}
@@ -80,12 +108,27 @@ int tr_reserve(tr_trace *t, size_t n_samples)
 	CORE_ASSERT(t);
 	if (n_samples <= t->cap)
 		return CORE_OK;
-	for (int i = 0; i < t->n_channels; i++) {
-		double *v = realloc(t->ch[i].v, n_samples * sizeof(double));
-		if (!v)
-			return CORE_ENOMEM; /* channels already grown keep their data */
+	size_t nc = (size_t)t->n_channels;
+	if (nc == 0) {
+		t->cap = n_samples; /* nothing to hold yet: channels come with their own */
+		return CORE_OK;
+	}
+	if (n_samples > ((size_t)-1) / sizeof(double) / nc)
+		return CORE_ENOMEM;
+	double *b = values_alloc(nc * n_samples);
+	if (!b)
+		return CORE_ENOMEM; /* the trace is as it was */
+	for (size_t i = 0; i < nc; i++) {
+		double *v = b + i * n_samples;
+		if (t->n_samples)
+			memcpy(v, t->ch[i].v, t->n_samples * sizeof(double));
+		if (t->own[i])
+			free(t->ch[i].v);
+		t->own[i] = 0;
 		t->ch[i].v = v;
 	}
+	free(t->block);
+	t->block = b;
 	t->cap = n_samples;
 	return CORE_OK;
 }

@@ -42,6 +42,10 @@ typedef struct tr_trace {
 	size_t n_samples;
 	size_t cap;
 	tr_channel ch[TR_MAX_CHANNELS];
+	/* storage (trace.c): the channels' values, column after column, in one
+	 * block; a channel added after it has its own column until it grows */
+	double *block;
+	unsigned char own[TR_MAX_CHANNELS];
 	int n_meta;
 	tr_meta meta[TR_MAX_META];
 } tr_trace;

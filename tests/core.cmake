@@ -17,6 +17,7 @@ steerlab_add_test_program(test_core
 		csv_other_columns_kept
 		csv_write_unwritable_path
 		trace_channel_rules
+		trace_growth_keeps_values
 		lut1_interpolates_and_clamps
 		lut2_bilinear_and_clamps
 		params_parse_comments_arrays

@@ -438,6 +438,40 @@ static int trace_channel_rules(void)
 	return 0;
 }
 
+/* Growth keeps every value: appends past small and huge-page-sized blocks
+ * (core/trace.c: one block, 2 MiB pages above 2 MiB), a channel added late
+ * (its own column, NaN before it) and then grown into the block, and a
+ * reserve that shrinks nothing. */
+static int trace_growth_keeps_values(void)
+{
+	tr_trace *t = tr_create();
+	core_err e;
+	ENSURE(tr_add_channel(t, "time", "s", &e) == 0);
+	ENSURE(tr_add_channel(t, "speed", "kph", &e) == 1);
+	const size_t n = 300000; /* 3 channels x 300000 x 8 B = 7.2 MB */
+	for (size_t i = 0; i < n; i++) {
+		if (i == 1000)
+			ENSURE(tr_add_channel(t, "yaw_rate", "rad_s", &e) == 2);
+		double row[3] = {1e-3 * (double)i, (double)i * 0.5, -(double)i};
+		ENSURE(tr_append(t, row) == 0);
+	}
+	ENSURE(t->n_samples == n && t->cap >= n);
+	for (size_t i = 0; i < n; i++) {
+		ENSURE(t->ch[0].v[i] == 1e-3 * (double)i);
+		ENSURE(t->ch[1].v[i] == (double)i * 0.5);
+		if (i < 1000)
+			ENSURE(isnan(t->ch[2].v[i]));
+		else
+			ENSURE(t->ch[2].v[i] == -(double)i);
+	}
+	size_t cap = t->cap;
+	ENSURE(tr_reserve(t, 10) == 0 && t->cap == cap);
+	ENSURE(tr_reserve(t, cap + 5) == 0 && t->cap == cap + 5);
+	ENSURE(t->ch[2].v[n - 1] == -(double)(n - 1));
+	tr_destroy(t);
+	return 0;
+}
+
 /* ---- lookup tables -------------------------------------------------------- */
 
 static int lut1_interpolates_and_clamps(void)
@@ -1154,6 +1188,7 @@ static const test_case cases[] = {
         {"csv_other_columns_kept", csv_other_columns_kept},
         {"csv_write_unwritable_path", csv_write_unwritable_path},
         {"trace_channel_rules", trace_channel_rules},
+        {"trace_growth_keeps_values", trace_growth_keeps_values},
         {"lut1_interpolates_and_clamps", lut1_interpolates_and_clamps},
         {"lut2_bilinear_and_clamps", lut2_bilinear_and_clamps},
         {"params_parse_comments_arrays", params_parse_comments_arrays},
