@@ -88,7 +88,7 @@ typedef struct mls_node {
 	int pos; /* position in the elimination order */
 	int eliminated;
 	int plain; /* body whose pivot is its bare mass block (no Schur update reaches it) */
-	int nnb; /* later neighbours, by elimination position */
+	int nnb;   /* later neighbours, by elimination position */
 	int nb[ENG_MAX_NEIGH];
 	int nb_off[ENG_MAX_NEIGH]; /* block (nb, this): nb.n x this.n, row-major */
 	int diag_off;
@@ -418,8 +418,8 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 /* Eliminates one node: factors its pivot block, forms W = B L^-T of its
  * later neighbours and subtracts the Schur updates. Inlined for each block
  * size n so the innermost loops are unrolled. */
-static inline __attribute__((always_inline)) int elim(eng_world *w, eng_mls *s, mls_node *nd,
-                                                      const int n, core_err *e)
+static inline __attribute__((always_inline)) int
+elim(eng_world *w, eng_mls *s, mls_node *nd, const int n, const int plain_body, core_err *e)
 {
 	double *F = s->F;
 	double *D = F + nd->diag_off, v[ENG_MAX_GROUP_ROWS], id[ENG_MAX_GROUP_ROWS];
@@ -428,12 +428,12 @@ static inline __attribute__((always_inline)) int elim(eng_world *w, eng_mls *s, 
 	 * angular block is factored and W = B L^-T only touches the angular
 	 * columns. The skipped operations all subtract exact zeros: the result
 	 * is bit for bit the general path's. */
-	const int plain = n == 6 && nd->plain;
-	const int j0 = plain ? 3 : 0;
+	const int j0 = plain_body ? 3 : 0; /* a constant where inlined: loops unroll */
 	for (int j = 0; j < j0; j++) {
 		double dj = D[j * n + j];
 		if (!(fabs(dj) > 0.0) || !isfinite(dj))
-			return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
+			return core_errorf(e, CORE_ENUM,
+			                   "massless: singular mass matrix of body '%s'",
 			                   w->body[nd->body].name);
 		nd->d[j] = dj;
 		id[j] = 1.0 / dj;
@@ -476,13 +476,15 @@ static inline __attribute__((always_inline)) int elim(eng_world *w, eng_mls *s, 
 		int m = s->node[nd->nb[a]].n;
 		double *B = F + nd->nb_off[a];
 		for (int r = 0; r < m; r++) {
-			double *br = B + r * n;
-			for (int c = j0 + 1; c < n; c++) {
-				double x = br[c];
+			/* the row in registers (n is a constant here), not through memory */
+			double *br = B + r * n, xr[ENG_MAX_GROUP_ROWS];
+			for (int c = 0; c < n; c++)
+				xr[c] = br[c];
+			for (int c = j0 + 1; c < n; c++)
 				for (int c2 = j0; c2 < c; c2++)
-					x -= D[c * n + c2] * br[c2];
-				br[c] = x;
-			}
+					xr[c] -= D[c * n + c2] * xr[c2];
+			for (int c = j0 + 1; c < n; c++)
+				br[c] = xr[c];
 		}
 	}
 	/* Schur updates T(i, j) -= W_i diag(1/d) W_j^T */
@@ -565,22 +567,22 @@ static int factor(eng_world *w, core_err *e)
 		int r;
 		switch (nd->n) {
 		case 1:
-			r = elim(w, s, nd, 1, e);
+			r = elim(w, s, nd, 1, 0, e);
 			break;
 		case 3:
-			r = elim(w, s, nd, 3, e);
+			r = elim(w, s, nd, 3, 0, e);
 			break;
 		case 4:
-			r = elim(w, s, nd, 4, e);
+			r = elim(w, s, nd, 4, 0, e);
 			break;
 		case 5:
-			r = elim(w, s, nd, 5, e);
+			r = elim(w, s, nd, 5, 0, e);
 			break;
 		case 6:
-			r = elim(w, s, nd, 6, e);
+			r = nd->plain ? elim(w, s, nd, 6, 1, e) : elim(w, s, nd, 6, 0, e);
 			break;
 		default:
-			r = elim(w, s, nd, nd->n, e);
+			r = elim(w, s, nd, nd->n, 0, e);
 			break;
 		}
 		if (r < 0)
@@ -589,16 +591,23 @@ static int factor(eng_world *w, core_err *e)
 	return 0;
 }
 
+/* The solves keep the node's unknowns in a local copy (registers, n being a
+ * constant here) while they update them, rather than through memory; every
+ * value sees the same operations in the same order. */
 static inline __attribute__((always_inline)) void fwd(const eng_mls *s, const mls_node *nd,
-                                                      double *x, const int n)
+                                                      double *x, const int n, const int plain_body)
 {
 	const double *F = s->F;
-	double *xk = x + nd->vec_off;
+	double *xg = x + nd->vec_off, xk[ENG_MAX_GROUP_ROWS];
 	const double *D = F + nd->diag_off;
-	const int j0 = n == 6 && nd->plain ? 3 : 0; /* elim(): L is the identity there */
+	const int j0 = plain_body ? 3 : 0; /* elim(): L is the identity there */
+	for (int c = 0; c < n; c++)
+		xk[c] = xg[c];
 	for (int j = j0 + 1; j < n; j++)
 		for (int c = j0; c < j; c++)
 			xk[j] -= D[j * n + c] * xk[c];
+	for (int c = 0; c < n; c++)
+		xg[c] = xk[c];
 	for (int a = 0; a < nd->nnb; a++) {
 		const mls_node *ni = &s->node[nd->nb[a]];
 		const double *V = F + nd->nb_off[a];
@@ -617,13 +626,13 @@ static inline __attribute__((always_inline)) void fwd(const eng_mls *s, const ml
 }
 
 static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const mls_node *nd,
-                                                      double *x, const int n)
+                                                      double *x, const int n, const int plain_body)
 {
 	const double *F = s->F;
-	double *xk = x + nd->vec_off;
+	double *xg = x + nd->vec_off, xk[ENG_MAX_GROUP_ROWS];
 	const double *D = F + nd->diag_off;
 	for (int c = 0; c < n; c++)
-		xk[c] /= nd->d[c];
+		xk[c] = xg[c] / nd->d[c];
 	for (int a = 0; a < nd->nnb; a++) {
 		const mls_node *ni = &s->node[nd->nb[a]];
 		const double *V = F + nd->nb_off[a];
@@ -632,31 +641,36 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 			for (int c = 0; c < n; c++)
 				xk[c] -= V[r * n + c] * xi[r];
 	}
-	const int j0 = n == 6 && nd->plain ? 3 : 0;
+	const int j0 = plain_body ? 3 : 0;
 	for (int j = n - 1; j >= j0; j--)
 		for (int i = j + 1; i < n; i++)
 			xk[j] -= D[i * n + j] * xk[i];
+	for (int c = 0; c < n; c++)
+		xg[c] = xk[c];
 }
 
 #define MLS_DISPATCH(fn, s, nd, x)                                                                 \
 	switch ((nd)->n) {                                                                         \
 	case 1:                                                                                    \
-		fn(s, nd, x, 1);                                                                   \
+		fn(s, nd, x, 1, 0);                                                                \
 		break;                                                                             \
 	case 3:                                                                                    \
-		fn(s, nd, x, 3);                                                                   \
+		fn(s, nd, x, 3, 0);                                                                \
 		break;                                                                             \
 	case 4:                                                                                    \
-		fn(s, nd, x, 4);                                                                   \
+		fn(s, nd, x, 4, 0);                                                                \
 		break;                                                                             \
 	case 5:                                                                                    \
-		fn(s, nd, x, 5);                                                                   \
+		fn(s, nd, x, 5, 0);                                                                \
 		break;                                                                             \
 	case 6:                                                                                    \
-		fn(s, nd, x, 6);                                                                   \
+		if ((nd)->plain)                                                                   \
+			fn(s, nd, x, 6, 1);                                                        \
+		else                                                                               \
+			fn(s, nd, x, 6, 0);                                                        \
 		break;                                                                             \
 	default:                                                                                   \
-		fn(s, nd, x, (nd)->n);                                                             \
+		fn(s, nd, x, (nd)->n, 0);                                                          \
 		break;                                                                             \
 	}
 
