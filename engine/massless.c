@@ -415,6 +415,18 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 
 /* ---- numeric factorisation and solves ---------------------------------- */
 
+/* The factorisation and the solves are compiled without GCC's vectoriser:
+ * it paired loads of values stored one by one a moment before (the
+ * Jacobian blocks, the unknowns), and each such 16-byte load waits for the
+ * two 8-byte stores it spans (a failed store-to-load forward). Scalar code
+ * was 3-4 % faster on the vehicle step, with the same bits. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define MLS_SCALAR                                                                                 \
+	__attribute__((noinline, optimize("no-tree-slp-vectorize", "no-tree-loop-vectorize")))
+#else
+#define MLS_SCALAR
+#endif
+
 /* Eliminates one node: factors its pivot block, forms W = B L^-T of its
  * later neighbours and subtracts the Schur updates. Inlined for each block
  * size n so the innermost loops are unrolled. */
@@ -523,7 +535,7 @@ elim(eng_world *w, eng_mls *s, mls_node *nd, const int n, const int plain_body, 
 	return 0;
 }
 
-static int factor(eng_world *w, core_err *e)
+MLS_SCALAR static int factor(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
 	double *F = s->F;
@@ -675,7 +687,7 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 	}
 
 /* x (node-vector layout) <- K^-1 x */
-static void solve(eng_mls *s, double *x)
+MLS_SCALAR static void solve(eng_mls *s, double *x)
 {
 	for (int p = 0; p < s->nn; p++) {
 		const mls_node *nd = &s->node[s->order[p]];
