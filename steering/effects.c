@@ -194,6 +194,21 @@ static const core_effect effects[STEER_FX_COUNT] = {
                  2,
                  {{"assist.lead_s", "s", 0.0, 0.004, 0.0, 0.1, OFF(assist.lead_s)},
                   {"assist.lag_s", "s", 0.0, 0.0005, 0.0, 0.1, OFF(assist.lag_s)}}},
+        [STEER_FX_CARDAN] =
+                {"cardan_joints",
+                 "steering",
+                 "the intermediate shaft's two Cardan joints: the column-to-pinion ratio "
+                 "fluctuates at twice the wheel angle, 1 + eps cos 2(theta - phi0), and scales "
+                 "the torque passed back to the wheel by the same factor",
+                 "Hooke's-joint kinematics, tan theta2 = tan theta1 / cos beta, eps = beta^2/2 "
+                 "per joint (steer_private.h); not in the seeds",
+                 2,
+                 {{"column.cardan.ratio_amplitude", "1", 0.0, 0.03, -0.3, 0.3,
+                   OFF(column.cardan.ratio_amplitude)},
+                  /* the phase: a geometry the drawings give, no effect at eps = 0, so not a
+                   * diagnose candidate (typical = neutral); fit it explicitly if unknown */
+                  {"column.cardan.phase_rad", "rad", 0.0, 0.0, -CORE_PI, CORE_PI,
+                   OFF(column.cardan.phase_rad)}}},
 };
 
 const core_effect *steer_effects(int *n)

@@ -69,6 +69,7 @@ void steer_eps_derive(steer_system *s)
 	s->comp_a = lag / (lag + dt);
 	s->comp_b = 1.0 / (lag + dt);
 	s->comp_c = STEER_OFF(s, STEER_FX_ASSIST_COMPENSATOR) ? 0.0 : d->assist.lead_s - lag;
+	steer_cardan_derive(s);
 }
 
 int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
@@ -95,9 +96,17 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 		f_rack = in->rack_force_n;
 	}
 
-	/* elastic and viscous couplings, eq. 4 */
+	/* elastic and viscous couplings, eq. 4; K1, D1 act behind the intermediate shaft's
+	 * Cardan joints, which pass f' (t12) back to DOF 1 (steer_private.h) */
 	const double twist = th2 - th3;
-	double t12 = s->k1 * (th1 - th2) + s->d1 * (w1 - w2);
+	const int cardan = s->cardan_amp != 0.0;
+	double th1c = th1, w1c = w1, gear = 1.0;
+	if (cardan) {
+		th1c = steer_cardan_angle(s, th1, &gear);
+		w1c = gear * w1;
+	}
+	const double t12 = s->k1 * (th1c - th2) + s->d1 * (w1c - w2);
+	const double t12w = cardan ? gear * t12 : t12; /* at the steering wheel */
 	double t23 = steer_torsion_bar_torque(d, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP), twist);
 	if (!STEER_OFF(s, STEER_FX_COLUMN_DAMPING))
 		t23 += d->torsion_bar.damping_nm_s_rad * (w2 - w3);
@@ -116,7 +125,9 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	if (d->layout == STEER_LAYOUT_ADDED_SENSOR) {
 		theta_s = th1;
 		rate_s = w1;
-		tas = s->k1 * (th1 - th2); /* eq. 13, corrected (see top) */
+		tas = s->k1 * (th1c - th2); /* eq. 13, corrected (see top) */
+		if (cardan)
+			tas *= gear; /* the sensor sits above the joints */
 	} else {
 		theta_s = th2;
 		rate_s = w2;
@@ -133,10 +144,10 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	double a1, rim;
 	if (angle) {
 		a1 = (w1 - s->prev_sw_rate_rad_s) / dt;
-		rim = s->j[0] * a1 + t12 + tf1;
+		rim = s->j[0] * a1 + t12w + tf1;
 	} else {
 		rim = in->driver_torque_nm;
-		a1 = (rim - t12 - tf1) / s->j[0];
+		a1 = (rim - t12w - tf1) / s->j[0];
 	}
 
 	/* semi-implicit Euler */

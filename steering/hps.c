@@ -35,6 +35,7 @@ void steer_hps_derive(steer_system *s)
 	s->j[2] = d->rack.mass_kg;
 	s->k1 = d->column.stiffness_nm_rad;
 	s->d1 = d->column.damping_nm_s_rad;
+	steer_cardan_derive(s);
 }
 
 int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
@@ -63,8 +64,17 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const double twist = sp - y / rp;
 	const double tt =
 	        steer_torsion_bar_torque(d, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP), twist);
-	const double spd = w + (-ksc * (sp - th) - tt) / bsc; /* seed 002 eq. 6.2 */
-	const double tcol = bsc * (w - spd) + ksc * (th - sp);
+	/* Ksc, Bsc act behind the Cardan joints, which pass f' (tcol) back (steer_private.h) */
+	const int cardan = s->cardan_amp != 0.0;
+	double thc = th, wc = w, gear = 1.0;
+	if (cardan) {
+		thc = steer_cardan_angle(s, th, &gear);
+		wc = gear * w;
+	}
+	const double spd = wc + (-ksc * (sp - thc) - tt) / bsc; /* seed 002 eq. 6.2 */
+	double tcol = bsc * (wc - spd) + ksc * (thc - sp);
+	if (cardan)
+		tcol *= gear;
 	double tf = 0.0;
 	if (!STEER_OFF(s, STEER_FX_COLUMN_FRICTION))
 		tf = steer_lugre_step(&s->fr_col, w, 0.0, dt);

@@ -156,6 +156,8 @@ int steer_def_read(core_params *p, const char *prefix, steer_def *def, core_err 
 	num(r, "column.stiffness_nm_rad", 1e-3, 1e8, &d.column.stiffness_nm_rad);
 	num(r, "column.damping_nm_s_rad", 0.0, 1e4, &d.column.damping_nm_s_rad);
 	rot_friction(r, "column.friction", &d.column.friction);
+	num(r, "column.cardan.ratio_amplitude", -0.3, 0.3, &d.column.cardan.ratio_amplitude);
+	num(r, "column.cardan.phase_rad", -CORE_PI, CORE_PI, &d.column.cardan.phase_rad);
 	const int eps = kind == STEER_EPS;
 	if (eps)
 		num(r, "torsion_bar.inertia_kg_m2", 0.0, 10.0, &d.torsion_bar.inertia_kg_m2);

@@ -246,6 +246,11 @@ int steer_def_check(const steer_def *d, core_err *e)
 	if (!(d->assist.lead_s >= 0.0) || !(d->assist.lag_s >= 0.0))
 		return core_errorf(e, CORE_ERANGE,
 		                   "steering: assist.lead_s and assist.lag_s must be >= 0");
+	if (!(fabs(d->column.cardan.ratio_amplitude) <= 0.3) ||
+	    !(fabs(d->column.cardan.phase_rad) <= CORE_PI))
+		return core_errorf(e, CORE_ERANGE,
+		                   "steering: column.cardan.ratio_amplitude must be in [-0.3, 0.3] "
+		                   "and column.cardan.phase_rad in [-pi, pi]");
 	if (!(d->motor.max_torque_nm >= 0.0))
 		return core_errorf(e, CORE_ERANGE, "steering: motor.max_torque_nm must be >= 0");
 	const double dt = d->dt_s;

@@ -108,6 +108,11 @@ typedef struct steer_def {
 		double stiffness_nm_rad; /* ksc (eq. 8) / Ksc (eq. 6.1) */
 		double damping_nm_s_rad; /* Dsc (eq. 7) / Bsc (eqs. 6.1-6.2, > 0 for hydraulic) */
 		steer_rot_friction_def friction; /* DOF 1 (EPS) / Tfr,sc (eq. 6.1) */
+		struct { /* the intermediate shaft's two Cardan joints (steer_private.h) */
+			double ratio_amplitude; /* eps: d(out)/d(in) = 1 + eps cos 2(theta - phase),
+			                           1; 0 = constant-velocity shaft (no term) */
+			double phase_rad;       /* phi0: wheel angle of the ratio's maximum */
+		} cardan;
 	} column;
 
 	struct {
@@ -255,6 +260,7 @@ enum {
 	STEER_FX_ACTIVE_DAMPING,
 	STEER_FX_FRICTION_COMP,
 	STEER_FX_ASSIST_COMPENSATOR,
+	STEER_FX_CARDAN,
 	STEER_FX_COUNT
 };
 
@@ -267,6 +273,7 @@ typedef struct steer_system {
 	double k1, d1; /* EPS DOF 1-2 coupling (eqs. 8/11, 7/10) */
 	double kp_sin_lam, kp_sin_tau, kp_tan_tau, kp_cos_axis; /* kingpin trigonometry */
 	double comp_a, comp_b, comp_c; /* assist compensator (eps_control.c) */
+	double cardan_amp, cardan_off; /* Cardan joints: eps (0 when off), (eps/2) sin 2 phi0 */
 	/* state: EPS q = (theta1, theta2, theta3 pinion); hydraulic q = (theta_sw, theta_sp, y_r)
 	 */
 	double q[3], qd[3];

@@ -9,6 +9,7 @@ steerlab_add_test_program(test_steering
 		sign_left_torque_steers_left
 		effects_table_is_complete
 		neutral_effects_are_exactly_absent
+		cardan_joints_follow_hookes_joint
 		reruns_are_bit_identical
 		assets_load_as_the_defaults
 		eigenfrequencies_match_frf_peaks

@@ -300,6 +300,17 @@ static int neutral_effects_are_exactly_absent(void)
 		for (int i = 0; i < STEER_FX_COUNT; i++) {
 			steer_def typ = defs[k], neu = defs[k];
 			steer_effect_neutralize(&neu, i);
+			/* an effect the defaults leave neutral (cardan_joints) is proved at its
+			 * typical values */
+			const core_effect *fx = &steer_effects(NULL)[i];
+			int all_neutral = 1;
+			for (int j = 0; j < fx->n_params; j++)
+				all_neutral &= *core_effect_param_ptr(&typ, &fx->params[j]) ==
+				               fx->params[j].neutral;
+			if (all_neutral)
+				for (int j = 0; j < fx->n_params; j++)
+					*core_effect_param_ptr(&typ, &fx->params[j]) =
+					        fx->params[j].typical;
 			if (steer_def_check(&neu, NULL) != CORE_OK) {
 				/* only a structural parameter of the hydraulic model may refuse */
 				ENSURE(k == 2 && !steer_effect_applies(&typ, i));
@@ -323,6 +334,87 @@ static int neutral_effects_are_exactly_absent(void)
 			checked++;
 		}
 	ENSURE(checked >= 2 * STEER_FX_COUNT);
+	return 0;
+}
+
+/* The intermediate shaft's Cardan joints (steer_private.h), quasi-statically: the wheel
+ * turned slowly through a turn (angle drive), the rack on a spring, no friction, no assist.
+ * One joint bent by beta = 0.25 rad (eps = beta^2/2): the shaft's output f(theta1) = DOF 2's
+ * angle plus the column's twist follows the exact Hooke's-joint relation
+ * tan theta2 = tan theta1 / cos beta to O(beta^4), and the rim torque is f'(theta1) times the
+ * torque through the column (power conservation). */
+static double cardan_ramp(double t, double *rate)
+{
+	const double w = 0.1, t0 = 2.0; /* rad/s; a raised-cosine start over t0 */
+	if (t < t0) {
+		*rate = w * 0.5 * (1.0 - cos(CORE_PI * t / t0));
+		return w * 0.5 * (t - t0 / CORE_PI * sin(CORE_PI * t / t0));
+	}
+	*rate = w;
+	return w * (t - 0.5 * t0);
+}
+
+static int cardan_joints_follow_hookes_joint(void)
+{
+	const double beta = 0.25, eps = 0.5 * beta * beta;
+	for (int kind = 0; kind < 2; kind++) {
+		steer_def d = steer_default_def((steer_kind)kind);
+		const int fx[] = {STEER_FX_COLUMN_FRICTION, STEER_FX_PINION_FRICTION,
+		                  STEER_FX_RACK_FRICTION,   STEER_FX_KINGPIN_FRICTION,
+		                  STEER_FX_POWER_ASSIST,    STEER_FX_ACTIVE_RETURN,
+		                  STEER_FX_ACTIVE_DAMPING,  STEER_FX_FRICTION_COMP,
+		                  STEER_FX_TORSION_BAR_STOP};
+		for (size_t i = 0; i < sizeof fx / sizeof fx[0]; i++)
+			steer_effect_neutralize(&d, fx[i]);
+		d.column.cardan.ratio_amplitude = eps;
+		d.column.cardan.phase_rad = 0.0;
+		static steer_system s;
+		steer_init(&s, &d);
+		ENSURE(s.def_ok);
+		steer_input in;
+		memset(&in, 0, sizeof in);
+		in.mode = STEER_DRIVE_ANGLE;
+		in.feedback = STEER_FEEDBACK_RACK_FORCE;
+		steer_output o = {0};
+		double worst_f = 0.0, worst_ratio = 0.0, spread = 0.0;
+		const int n = (int)(64.0 / d.dt_s);
+		for (int i = 1; i <= n; i++) {
+			in.sw_angle_rad = cardan_ramp(i * d.dt_s, &in.sw_rate_rad_s);
+			in.rack_force_n = -1e5 * o.rack_pos_m;
+			ENSURE(steer_step(&s, &in, &o) == 0);
+			const double th = o.sw_angle_rad;
+			if (i * d.dt_s < 6.0 || fabs(o.tas_torque_nm) < 1.0)
+				continue;
+			/* exact Hooke's joint, on the branch of theta1 */
+			const double exact =
+			        atan2(sin(th) / cos(beta), cos(th)) +
+			        2.0 * CORE_PI * floor((th + CORE_PI) / (2.0 * CORE_PI));
+			const double fprime = 1.0 + eps * cos(2.0 * th);
+			const double ratio = o.sw_torque_nm / o.tas_torque_nm;
+			if (kind == STEER_EPS) {
+				/* the shaft's output: DOF 2 plus the column's twist T12 / K1 */
+				const double out =
+				        s.q[1] + o.tas_torque_nm / d.column.stiffness_nm_rad;
+				if (fabs(out - exact) > worst_f)
+					worst_f = fabs(out - exact);
+				spread = fmax(spread, fabs(exact - th));
+			}
+			if (fabs(ratio - fprime) > worst_ratio)
+				worst_ratio = fabs(ratio - fprime);
+		}
+		printf("%s: |f - Hooke| <= %.2e rad (fluctuation %.3f rad), |T ratio - f'| <= "
+		       "%.2e\n",
+		       kind ? "eps" : "hydraulic", worst_f, spread, worst_ratio);
+		ENSURE(in.sw_angle_rad > 2.0 * CORE_PI); /* a whole turn was evaluated */
+		if (kind == STEER_EPS) {
+			ENSURE(spread > 0.9 * eps / 2.0); /* the fluctuation was there */
+			ENSURE(worst_f < 0.05 * eps / 2.0 + beta * beta * beta * beta / 8.0);
+			ENSURE(worst_ratio < 2e-3); /* dynamics of the slow turn */
+		} else {
+			/* the massless spool: the column passes exactly the torsion-bar torque */
+			ENSURE(worst_ratio < 1e-9);
+		}
+	}
 	return 0;
 }
 
@@ -756,6 +848,7 @@ static const test_case cases[] = {
         {"sign_left_torque_steers_left", sign_left_torque_steers_left},
         {"effects_table_is_complete", effects_table_is_complete},
         {"neutral_effects_are_exactly_absent", neutral_effects_are_exactly_absent},
+        {"cardan_joints_follow_hookes_joint", cardan_joints_follow_hookes_joint},
         {"reruns_are_bit_identical", reruns_are_bit_identical},
         {"assets_load_as_the_defaults", assets_load_as_the_defaults},
         {"eigenfrequencies_match_frf_peaks", eigenfrequencies_match_frf_peaks},
