@@ -193,6 +193,9 @@ typedef struct an_bins {
 	int n;
 	double lo[AN_NBINS], hi[AN_NBINS];
 	double rms[AN_NBINS], mean[AN_NBINS];
+	/* relative error: sum (r - mean r) yhat / sum yhat^2 in the bin, the share by which the
+	 * model's channel is too small there (a gain error, e.g. a ratio that varies with angle) */
+	double rel[AN_NBINS];
 	size_t count[AN_NBINS];
 } an_bins;
 
@@ -340,6 +343,10 @@ typedef struct an_gen_def {
 } an_gen_def;
 
 an_gen_def an_gen_default_def(void);
+/* The weave of the Cardan-joint example (docs/adding-an-effect.md): 180 deg at 0.2 Hz +
+ * 10 deg at 0.9 Hz, 20 km/h, 15 s; noise and bias as an_gen_default_def. */
+an_gen_def an_gen_cardan_def(void);
+#define AN_EXAMPLE_CARDAN_EPS 0.04 /* the ratio fluctuation the example was generated with */
 int an_generate(an_model *m, const an_gen_def *g, const char *vehicle_meta, tr_trace **out,
                 core_err *e);
 

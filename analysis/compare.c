@@ -458,7 +458,7 @@ void an_compare_print(const an_compare *c, FILE *f)
 /* ---- where it fails ------------------------------------------------------- */
 
 static void bin_by(an_bins *b, const char *by, const char *unit, double scale, const double *x,
-                   const double *r, size_t n, int sign_only)
+                   const double *r, const double *y, double rbar, size_t n, int sign_only)
 {
 	memset(b, 0, sizeof *b);
 	snprintf(b->by, sizeof b->by, "%s", by);
@@ -483,7 +483,7 @@ static void bin_by(an_bins *b, const char *by, const char *unit, double scale, c
 			b->hi[k] = (lo + (hi - lo) * (k + 1) / b->n) / scale;
 		}
 	}
-	double ss[AN_NBINS] = {0}, sm[AN_NBINS] = {0};
+	double ss[AN_NBINS] = {0}, sm[AN_NBINS] = {0}, ry[AN_NBINS] = {0}, yy[AN_NBINS] = {0};
 	for (size_t i = 0; i < n; i++) {
 		if (!isfinite(x[i]) || !isfinite(r[i]))
 			continue;
@@ -495,10 +495,15 @@ static void bin_by(an_bins *b, const char *by, const char *unit, double scale, c
 		b->count[k]++;
 		ss[k] += r[i] * r[i];
 		sm[k] += r[i];
+		if (isfinite(y[i])) {
+			ry[k] += (r[i] - rbar) * y[i];
+			yy[k] += y[i] * y[i];
+		}
 	}
 	for (int k = 0; k < b->n; k++) {
 		b->rms[k] = b->count[k] ? sqrt(ss[k] / b->count[k]) : NAN;
 		b->mean[k] = b->count[k] ? sm[k] / b->count[k] : NAN;
+		b->rel[k] = yy[k] > 0 ? ry[k] / yy[k] : NAN;
 	}
 }
 
@@ -539,8 +544,17 @@ int an_fails_compute(const tr_trace *meas, const tr_trace *pred, an_fails *f, co
 		free(rate);
 		return core_errorf(e, CORE_ENOMEM, "out of memory");
 	}
-	for (size_t i = 0; i < n; i++)
+	double rbar = 0.0;
+	size_t nr = 0;
+	for (size_t i = 0; i < n; i++) {
 		res[i] = meas->ch[mc].v[i] - pred->ch[pc].v[i];
+		if (isfinite(res[i])) {
+			rbar += res[i];
+			nr++;
+		}
+	}
+	rbar = nr ? rbar / (double)nr : 0.0; /* the bias, out of the relative error */
+	const double *yh = pred->ch[pc].v;
 	const double *ang = tr_values(meas, "steer_angle");
 	if (!ang)
 		ang = tr_values(pred, "steer_angle");
@@ -549,13 +563,15 @@ int an_fails_compute(const tr_trace *meas, const tr_trace *pred, an_fails *f, co
 	int nb = 0;
 	if (ang) {
 		deriv(tm, ang, n, rate);
-		bin_by(&f->bins[nb++], "steer_rate", "deg/s", CORE_DEG, rate, res, n, 0);
-		bin_by(&f->bins[nb++], "steer_rate sign", "deg/s", CORE_DEG, rate, res, n, 1);
-		bin_by(&f->bins[nb++], "steer_angle", "deg", CORE_DEG, ang, res, n, 0);
+		bin_by(&f->bins[nb++], "steer_rate", "deg/s", CORE_DEG, rate, res, yh, rbar, n,
+		       0);
+		bin_by(&f->bins[nb++], "steer_rate sign", "deg/s", CORE_DEG, rate, res, yh, rbar, n,
+		       1);
+		bin_by(&f->bins[nb++], "steer_angle", "deg", CORE_DEG, ang, res, yh, rbar, n, 0);
 	}
 	if (ay)
-		bin_by(&f->bins[nb++], "lat_accel", "m/s^2", 1.0, ay, res, n, 0);
-	bin_by(&f->bins[nb++], "speed", "km/h", 1 / 3.6, spd, res, n, 0);
+		bin_by(&f->bins[nb++], "lat_accel", "m/s^2", 1.0, ay, res, yh, rbar, n, 0);
+	bin_by(&f->bins[nb++], "speed", "km/h", 1 / 3.6, spd, res, yh, rbar, n, 0);
 	/* frequency: residual power in log-spaced bands (DFT bins) */
 	{
 		an_bins *b = &f->bins[nb++];
@@ -581,7 +597,7 @@ int an_fails_compute(const tr_trace *meas, const tr_trace *pred, an_fails *f, co
 				}
 			/* rms amplitude of the residual in the band (Parseval, one-sided) */
 			b->rms[k] = sqrt(2.0 * p) / (double)n;
-			b->mean[k] = NAN;
+			b->mean[k] = b->rel[k] = NAN;
 			b->count[k] = m;
 		}
 		free(pw);
@@ -678,6 +694,14 @@ void an_fails_print(const an_fails *f, FILE *out)
 		for (int k = 0; k < bb->n; k++)
 			fprintf(out, " %7.3g", bb->rms[k] / f->scale);
 		fprintf(out, "   worst %.3g..%.3g %s\n", bb->lo[worst], bb->hi[worst], bb->unit);
+		if (strcmp(bb->by, "steer_angle"))
+			continue;
+		/* the relative error over the angle: a gain that varies with the wheel angle
+		 * (the Cardan joints' ratio, twice per turn) shows here, where RMS hides it */
+		fprintf(out, "  %-19s", "error/model %");
+		for (int k = 0; k < bb->n; k++)
+			fprintf(out, " %7.2f", 100.0 * bb->rel[k]);
+		fprintf(out, "   same bins (bias removed)\n");
 	}
 	fprintf(out,
 	        "  residual autocorrelation: %d of %d lags outside the 99%% band +-%.3f (%s)\n",

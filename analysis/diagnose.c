@@ -42,7 +42,7 @@ an_diagnose_def an_diagnose_default_def(void)
 	an_diagnose_def d;
 	memset(&d, 0, sizeof d);
 	d.min_share = 0.05;
-	d.collinear = 0.85; /* the issue's "about 0.9", with a margin for signature noise */
+	d.collinear = 0.9; /* issue 4: "correlation above about 0.9" */
 	d.threads = 2;
 	return d;
 }
@@ -55,11 +55,14 @@ typedef enum fx_kind {
 	FX_LAG,      /* a delay growing with frequency, shrinking with speed */
 	FX_LIMIT,    /* only at large twist or force */
 	FX_GAIN,     /* scales the assist: grows with torque level */
+	FX_PERIODIC, /* periodic in the wheel angle: a ratio fluctuating twice per turn */
 } fx_kind;
 
 static fx_kind kind_of(const core_effect *e)
 {
 	const char *n = e->name;
+	if (strstr(n, "cardan"))
+		return FX_PERIODIC;
 	if (strstr(n, "friction") && !strstr(n, "compensation"))
 		return FX_FRICTION;
 	if (strstr(n, "compensation"))
@@ -122,6 +125,10 @@ const char *an_effect_physics(const core_effect *eff)
 	        {"tire_residual_torque", "the tyre's residual aligning torque (camber, ply steer)"},
 	        {"tire_saturation", "the tyre's peak friction: force saturates, torque drops off "
 	                            "before the limit"},
+	        {"cardan_joints",
+	         "the intermediate shaft's Cardan joints: the ratio from wheel to pinion "
+	         "fluctuates twice per turn of the wheel, so the torque is a few per cent too "
+	         "high, then too low, changing every 90 deg of wheel angle"},
 	        {"tire_relaxation", "the tyre's relaxation length: lateral force lags the slip by "
 	                            "a distance, so yaw and torque lag the steering more at higher "
 	                            "frequency and lower speed"},
@@ -142,6 +149,12 @@ void an_separating_test(const core_effect *a, const core_effect *b, char *buf, s
 		         "in full at small torque, friction behind it is hidden by the assist at "
 		         "large "
 		         "torque) or a rig test with the rack held");
+	else if (ka == FX_PERIODIC || kb == FX_PERIODIC)
+		snprintf(buf, cap,
+		         "a slow weave or ramp through a whole turn of the wheel (+-180 deg): the "
+		         "Cardan joints' ratio repeats every half turn, so their torque error changes "
+		         "sign every 90 deg of wheel angle, while a stiffness, gain or trail grows "
+		         "steadily with the angle");
 	else if ((ka == FX_FRICTION && kb == FX_DAMPING) || (kb == FX_FRICTION && ka == FX_DAMPING))
 		snprintf(buf, cap,
 		         "weaves at two steering rates (0.2 and 1 Hz): friction stays, "

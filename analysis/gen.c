@@ -34,6 +34,18 @@ an_gen_def an_gen_default_def(void)
 	return g;
 }
 
+an_gen_def an_gen_cardan_def(void)
+{
+	an_gen_def g = an_gen_default_def();
+	g.duration_s = 15.0;
+	g.speed_mps = 20.0 / 3.6;
+	g.amp_rad[0] = 180.0 * CORE_DEG; /* a whole period of the ratio, 1 + eps cos 2 theta */
+	g.freq_hz[0] = 0.2;
+	g.amp_rad[1] = 10.0 * CORE_DEG;
+	g.freq_hz[1] = 0.9;
+	return g;
+}
+
 typedef struct rng {
 	uint64_t s;
 } rng;

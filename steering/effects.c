@@ -200,8 +200,8 @@ static const core_effect effects[STEER_FX_COUNT] = {
                  "the intermediate shaft's two Cardan joints: the column-to-pinion ratio "
                  "fluctuates at twice the wheel angle, 1 + eps cos 2(theta - phi0), and scales "
                  "the torque passed back to the wheel by the same factor",
-                 "Hooke's-joint kinematics, tan theta2 = tan theta1 / cos beta, eps = beta^2/2 "
-                 "per joint (steer_private.h); not in the seeds",
+                 "Hooke's-joint relation tan theta2 = tan theta1 / cos beta (Shigley & Uicker, "
+                 "Theory of Machines and Mechanisms): eps = beta^2/2 per joint; not in the seeds",
                  2,
                  {{"column.cardan.ratio_amplitude", "1", 0.0, 0.03, -0.3, 0.3,
                    OFF(column.cardan.ratio_amplitude)},
