@@ -563,8 +563,7 @@ int an_fails_compute(const tr_trace *meas, const tr_trace *pred, an_fails *f, co
 	int nb = 0;
 	if (ang) {
 		deriv(tm, ang, n, rate);
-		bin_by(&f->bins[nb++], "steer_rate", "deg/s", CORE_DEG, rate, res, yh, rbar, n,
-		       0);
+		bin_by(&f->bins[nb++], "steer_rate", "deg/s", CORE_DEG, rate, res, yh, rbar, n, 0);
 		bin_by(&f->bins[nb++], "steer_rate sign", "deg/s", CORE_DEG, rate, res, yh, rbar, n,
 		       1);
 		bin_by(&f->bins[nb++], "steer_angle", "deg", CORE_DEG, ang, res, yh, rbar, n, 0);

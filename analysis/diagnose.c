@@ -11,8 +11,16 @@
  * in the same normalised units per unit of the parameter. d_j: half the
  * typical value when the effect is absent (at neutral), else 20 % of the
  * current value, kept inside the bounds. The model is nonlinear in most
- * effects (friction, end stop), so s_j is the secant toward a typical
- * strength, not a tangent at zero.
+ * effects (friction, end stop), so at neutral s_j is the secant toward a
+ * typical strength, not a tangent at zero. Away from neutral (a parameter the
+ * file has, perhaps wrong) it is the central difference
+ *     s_j = (yhat(p0 + d_j e_j) - yhat(p0 - d_j e_j)) / (2 d_j),
+ * the tangent at the file's value: a one-sided secant looks only one way,
+ * and when the truth lies the other way a nonlinear term's secant has the
+ * wrong shape (the assist gain 1.25 against a car at 1.0: the secant toward
+ * 1.5 correlated better with the aligning-moment gain than with the residual,
+ * ranked that first and left the assist gain in its group only at r = 0.905,
+ * just over the 0.9 threshold; the tangent ranks the assist gain first).
  *
  * Ranking: orthogonal forward regression (Billings, Chen & Korenberg 1989):
  * the columns q_j = s_j / |s_j| are taken greedily; at each step every
@@ -152,7 +160,8 @@ void an_separating_test(const core_effect *a, const core_effect *b, char *buf, s
 	else if (ka == FX_PERIODIC || kb == FX_PERIODIC)
 		snprintf(buf, cap,
 		         "a slow weave or ramp through a whole turn of the wheel (+-180 deg): the "
-		         "Cardan joints' ratio repeats every half turn, so their torque error changes "
+		         "Cardan joints' ratio repeats every half turn, so their torque error "
+		         "changes "
 		         "sign every 90 deg of wheel angle, while a stiffness, gain or trail grows "
 		         "steadily with the angle");
 	else if ((ka == FX_FRICTION && kb == FX_DAMPING) || (kb == FX_FRICTION && ka == FX_DAMPING))
@@ -231,6 +240,24 @@ static int signature(an_model *m, const tr_trace *meas, const an_resid_layout *l
 		char msg[512];
 		snprintf(msg, sizeof msg, "%s", e ? e->msg : "");
 		return core_errorf(e, r, "candidate %s at %g: %s", c->p.name, c->p0 + delta, msg);
+	}
+	const int at_neutral = fabs(c->p0 - pp->neutral) <= 1e-12 * (fabs(pp->typical) + 1e-300);
+	if (!at_neutral && c->p0 - delta <= pp->hi && c->p0 - delta >= pp->lo) {
+		/* away from neutral: the central difference, the tangent at the file's value */
+		double *s2 = malloc(N * sizeof *s2);
+		if (!s2)
+			return core_errorf(e, CORE_ENOMEM, "out of memory");
+		an_param_set(m, &c->p, c->p0 - delta);
+		r = simulate_vec(m, meas, l, s2, e);
+		an_param_set(m, &c->p, c->p0);
+		if (r) {
+			free(s2);
+			return r;
+		}
+		for (size_t j = 0; j < N; j++)
+			s[j] = (s[j] - s2[j]) / (2.0 * delta);
+		free(s2);
+		return CORE_OK;
 	}
 	for (size_t j = 0; j < N; j++)
 		s[j] = (s[j] - y0[j]) / delta;
