@@ -9,6 +9,7 @@ steerlab_add_test_program(test_analysis
 		hidden_pneumatic_trail
 		hidden_wheel_inertia
 		hidden_assist_gain
+		hidden_cardan_joints
 		no_hidden_effect_no_false_find
 		multibody_hidden_relaxation_length
 		multibody_hidden_pneumatic_trail
@@ -25,6 +26,7 @@ steerlab_add_test_program(test_analysis
 		step_response_iso7401
 		separating_tests_name_the_physics
 		walkthrough_add_effect_fit_new_file
+		cardan_example_walks_the_guide
 		torque_input_replay_predicts_angle
 		fit_two_parameters_std_and_correlation
 		unknown_effect_named
@@ -60,4 +62,25 @@ if(TARGET steerlab)
 			-o ${CMAKE_CURRENT_BINARY_DIR}/tmp/never.cfg --quiet)
 	set_tests_properties(analysis.cli_unknown_effect PROPERTIES
 		PASS_REGULAR_EXPRESSION "unknown effect or parameter 'rack_stiction'")
+	# docs/adding-an-effect.md: the Cardan joints on their example
+	add_test(NAME analysis.cli_cardan_compare
+		COMMAND steerlab compare
+			${STEERLAB_ASSETS_DIR}/data/example_cardan_weave_generated.csv
+			--vehicle ${STEERLAB_ASSETS_DIR}/vehicles/eps_car.cfg --quiet)
+	set_tests_properties(analysis.cli_cardan_compare PROPERTIES
+		PASS_REGULAR_EXPRESSION "by steer_angle [^\n]*\n  error/model %  +[0-9.]+ +-[0-9.]+ +-[0-9.]+ +[0-9.]+ +[0-9.]+ +-[0-9.]+ +-[0-9.]+ +[0-9.]+")
+	add_test(NAME analysis.cli_cardan_diagnose
+		COMMAND steerlab diagnose
+			${STEERLAB_ASSETS_DIR}/data/example_cardan_weave_generated.csv
+			--vehicle ${STEERLAB_ASSETS_DIR}/vehicles/eps_car.cfg --quiet)
+	set_tests_properties(analysis.cli_cardan_diagnose PROPERTIES
+		PASS_REGULAR_EXPRESSION "\n1    cardan_joints/column.cardan.ratio_amplitude .*\ncardan_joints/column.cardan.ratio_amplitude explains")
+	add_test(NAME analysis.cli_cardan_fit
+		COMMAND steerlab fit
+			${STEERLAB_ASSETS_DIR}/data/example_cardan_weave_generated.csv
+			--vehicle ${STEERLAB_ASSETS_DIR}/vehicles/eps_car.cfg --add cardan_joints
+			--holdout ${STEERLAB_ASSETS_DIR}/data/example_cardan_holdout_generated.csv
+			-o ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli_cardan_fitted.cfg --quiet)
+	set_tests_properties(analysis.cli_cardan_fit PROPERTIES
+		PASS_REGULAR_EXPRESSION "cardan_joints/column.cardan.ratio_amplitude +0 +0.0(3[6-9]|4[0-4])")
 endif()

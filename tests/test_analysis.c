@@ -205,6 +205,14 @@ static int hidden_assist_gain(void)
 	return hidden("power_assist", 1.25, 1.0, NULL);
 }
 
+static int hidden_cardan_joints(void)
+{
+	/* the intermediate shaft's Cardan joints, added by docs/adding-an-effect.md: a weave
+	 * through half a turn either way spans a whole period of the ratio */
+	an_gen_def g = an_gen_cardan_def();
+	return hidden("cardan_joints", 0.0, 0.04, &g);
+}
+
 static int no_hidden_effect_no_false_find(void)
 {
 	core_err e;
@@ -620,6 +628,120 @@ static int walkthrough_add_effect_fit_new_file(void)
 	return 0;
 }
 
+/* docs/adding-an-effect.md, on the committed example: assets/vehicles/eps_car.cfg (no Cardan
+ * term) against a measurement generated with the joints' ratio fluctuation eps = 0.04. */
+static const an_bins *angle_bins(const an_fails *f)
+{
+	for (int b = 0; b < f->n_bins; b++)
+		if (!strcmp(f->bins[b].by, "steer_angle"))
+			return &f->bins[b];
+	return NULL;
+}
+
+static int cardan_example_walks_the_guide(void)
+{
+	core_err e;
+	const char *veh = STEERLAB_ASSETS_DIR "/vehicles/eps_car.cfg";
+	an_model *m = NULL, *truth = NULL;
+	ENSURE(an_st_model_load(veh, &m, &e) == 0);
+	ENSURE(an_st_model_load(veh, &truth, &e) == 0);
+	tr_trace *meas = NULL, *hold = NULL, *p0 = NULL, *pt = NULL;
+	ENSURE(tr_read_csv(STEERLAB_ASSETS_DIR "/data/example_cardan_weave_generated.csv", &meas,
+	                   &e) == 0);
+	ENSURE(tr_read_csv(STEERLAB_ASSETS_DIR "/data/example_cardan_holdout_generated.csv", &hold,
+	                   &e) == 0);
+	ENSURE(strstr(tr_get_meta(meas, "source"), "generated"));
+	ENSURE(an_check_measurement(m, meas, 0, &e) == 0);
+	an_param p, ptr;
+	ENSURE(an_param_resolve(m, "cardan_joints", &p, &e) == 0);
+	ENSURE(!strcmp(p.eff->params[p.k].key, "column.cardan.ratio_amplitude"));
+	ENSURE(an_param_get(m, &p) == 0.0); /* the car's file has no fluctuation */
+	ENSURE(an_param_resolve(truth, "cardan_joints", &ptr, &e) == 0);
+	an_param_set(truth, &ptr, AN_EXAMPLE_CARDAN_EPS);
+
+	/* 1. the failure: torque fits worse than the noise allows, and its relative error
+	 * changes sign with the wheel angle, + on centre, - around +-70 deg (1 + eps cos 2 theta)
+	 */
+	an_compare c0, ct;
+	ENSURE(compare_model(m, meas, &c0) == 0);
+	ENSURE(compare_model(truth, meas, &ct) == 0);
+	const double f_before = channel_fit(&c0, "steer_torque"),
+	             f_truth = channel_fit(&ct, "steer_torque");
+	printf("torque fit %%: model %.2f, true model %.2f\n", f_before, f_truth);
+	ENSURE(f_truth - f_before > 1.0);
+	ENSURE(m->simulate(m->ctx, meas, &p0, &e) == 0);
+	an_fails f;
+	ENSURE(an_fails_compute(meas, p0, &f, &e) == 0);
+	const an_bins *ab = angle_bins(&f);
+	ENSURE(ab && ab->n == 8);
+	for (int k = 0; k < ab->n; k++) {
+		const double mid_rad = 0.5 * (ab->lo[k] + ab->hi[k]) * CORE_DEG;
+		const double expect = AN_EXAMPLE_CARDAN_EPS * cos(2.0 * mid_rad);
+		printf("  bin %+.0f deg: error/model %+.2f %% (eps cos 2 theta %+.2f %%)\n",
+		       mid_rad / CORE_DEG, 100 * ab->rel[k], 100 * expect);
+		if (fabs(expect) > 0.02)
+			ENSURE(ab->rel[k] * expect > 0 && fabs(ab->rel[k] - expect) < 0.015);
+	}
+	an_fails_free(&f);
+	/* 2. the physics the guide prints */
+	ENSURE(strstr(an_effect_physics(p.eff), "twice per turn"));
+	/* 3. diagnose ranks it first (or flags a group holding it) */
+	an_diagnose_def dd = an_diagnose_default_def();
+	static an_diagnosis diag;
+	ENSURE(an_diagnose(m, meas, &dd, &diag, &e) == 0);
+	an_diagnosis_print(&diag, stdout);
+	ENSURE(diag.significant);
+	const an_candidate *top = &diag.c[diag.order[0]];
+	int named = top->p.eff == p.eff;
+	for (int i = 0; i < diag.n && !named && top->group; i++)
+		named = diag.c[i].group == top->group && diag.c[i].p.eff == p.eff;
+	ENSURE(named);
+	/* 4. fit --add cardan_joints recovers it; the error falls here and held out */
+	an_compare hb, ha;
+	ENSURE(compare_model(m, hold, &hb) == 0);
+	an_fit_def fd = an_fit_default_def();
+	static an_fit fit;
+	ENSURE(an_fit_run(m, meas, &p, 1, &fd, &fit, &e) == 0);
+	an_fit_print(&fit, stdout);
+	ENSURE(fabs(fit.value[0] - AN_EXAMPLE_CARDAN_EPS) <= 0.1 * AN_EXAMPLE_CARDAN_EPS);
+	const double f_after = channel_fit(&fit.after, "steer_torque");
+	ENSURE(f_after - f_before >= 0.7 * (f_truth - f_before));
+	ENSURE(compare_model(m, hold, &ha) == 0);
+	printf("held out: torque fit %% %.2f -> %.2f\n", channel_fit(&hb, "steer_torque"),
+	       channel_fit(&ha, "steer_torque"));
+	ENSURE(channel_fit(&ha, "steer_torque") > channel_fit(&hb, "steer_torque") + 1.0);
+	/* the new file carries it, the history shows the step */
+	const char *out = TMP "/an_cardan_fitted.cfg";
+	ENSURE(an_write_vehicle(m, &p, 1, out, &e) == 0);
+	ENSURE(an_history_write(veh, out, &fit, "add cardan_joints", hold, &hb, &ha, &e) == 0);
+	an_model *m2 = NULL;
+	ENSURE(an_st_model_load(out, &m2, &e) == 0);
+	an_param p2;
+	ENSURE(an_param_resolve(m2, "cardan_joints", &p2, &e) == 0);
+	ENSURE_NEAR(an_param_get(m2, &p2), fit.value[0], 1e-5);
+	an_model_destroy(m2);
+	/* 5. clean data of the same test: no false find */
+	an_param_set(m, &p, 0.0);
+	tr_trace *clean = NULL;
+	an_gen_def g = an_gen_cardan_def();
+	g.seed = 77;
+	ENSURE(an_generate(m, &g, "eps_car", &clean, &e) == 0);
+	ENSURE(an_diagnose(m, clean, &dd, &diag, &e) == 0);
+	an_diagnosis_print(&diag, stdout);
+	ENSURE(!diag.significant);
+	for (int i = 0; i < diag.n; i++)
+		if (diag.c[i].p.eff == p.eff)
+			ENSURE(diag.c[i].err < dd.min_share);
+	tr_destroy(clean);
+	tr_destroy(p0);
+	tr_destroy(pt);
+	tr_destroy(meas);
+	tr_destroy(hold);
+	an_model_destroy(m);
+	an_model_destroy(truth);
+	return 0;
+}
+
 static int torque_input_replay_predicts_angle(void)
 {
 	core_err e;
@@ -704,6 +826,7 @@ int main(int argc, char **argv)
 	        {"hidden_pneumatic_trail", hidden_pneumatic_trail},
 	        {"hidden_wheel_inertia", hidden_wheel_inertia},
 	        {"hidden_assist_gain", hidden_assist_gain},
+	        {"hidden_cardan_joints", hidden_cardan_joints},
 	        {"no_hidden_effect_no_false_find", no_hidden_effect_no_false_find},
 	        {"multibody_hidden_relaxation_length", multibody_hidden_relaxation_length},
 	        {"multibody_hidden_pneumatic_trail", multibody_hidden_pneumatic_trail},
@@ -720,6 +843,7 @@ int main(int argc, char **argv)
 	        {"step_response_iso7401", step_response_iso7401},
 	        {"separating_tests_name_the_physics", separating_tests_name_the_physics},
 	        {"walkthrough_add_effect_fit_new_file", walkthrough_add_effect_fit_new_file},
+	        {"cardan_example_walks_the_guide", cardan_example_walks_the_guide},
 	        {"torque_input_replay_predicts_angle", torque_input_replay_predicts_angle},
 	        {"fit_two_parameters_std_and_correlation", fit_two_parameters_std_and_correlation},
 	        {"unknown_effect_named", unknown_effect_named},
