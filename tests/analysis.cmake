@@ -10,6 +10,7 @@ steerlab_add_test_program(test_analysis
 		hidden_wheel_inertia
 		hidden_assist_gain
 		hidden_cardan_joints
+		hidden_cardan_joints_unknown_phase
 		no_hidden_effect_no_false_find
 		multibody_hidden_relaxation_length
 		multibody_hidden_pneumatic_trail

@@ -213,6 +213,47 @@ static int hidden_cardan_joints(void)
 	return hidden("cardan_joints", 0.0, 0.04, &g);
 }
 
+/* The joints' phase unknown too (the file says 0, the car has 0.3 rad): diagnose still finds
+ * the amplitude (its signature at 0 is that of phase 0), and fitting amplitude and phase
+ * together recovers both. */
+static int hidden_cardan_joints_unknown_phase(void)
+{
+	core_err e;
+	an_model *truth = make_st(), *m = make_st();
+	ENSURE(truth && m);
+	an_param pt[2], pm[2];
+	ENSURE(an_param_resolve(truth, "cardan_joints", &pt[0], &e) == 0);
+	ENSURE(an_param_resolve(truth, "cardan_joints/column.cardan.phase_rad", &pt[1], &e) == 0);
+	an_param_set(truth, &pt[0], 0.04);
+	an_param_set(truth, &pt[1], 0.3);
+	an_gen_def g = an_gen_cardan_def();
+	tr_trace *meas = NULL;
+	ENSURE(an_generate(truth, &g, "eps_car", &meas, &e) == 0);
+	ENSURE(an_param_resolve(m, "cardan_joints", &pm[0], &e) == 0);
+	ENSURE(an_param_resolve(m, "cardan_joints/column.cardan.phase_rad", &pm[1], &e) == 0);
+	an_compare ct;
+	ENSURE(compare_model(truth, meas, &ct) == 0);
+	an_diagnose_def dd = an_diagnose_default_def();
+	static an_diagnosis diag;
+	ENSURE(an_diagnose(m, meas, &dd, &diag, &e) == 0);
+	ENSURE(diag.significant && diag.c[diag.order[0]].p.eff == pm[0].eff);
+	an_fit_def fd = an_fit_default_def();
+	static an_fit f;
+	ENSURE(an_fit_run(m, meas, pm, 2, &fd, &f, &e) == 0);
+	an_fit_print(&f, stdout);
+	const double before = channel_fit(&f.before, "steer_torque"),
+	             after = channel_fit(&f.after, "steer_torque"),
+	             best = channel_fit(&ct, "steer_torque");
+	printf("torque fit %% before %.2f after %.2f truth %.2f\n", before, after, best);
+	ENSURE(fabs(f.value[0] - 0.04) <= 0.004);
+	ENSURE(fabs(f.value[1] - 0.3) <= 0.03);
+	ENSURE(after - before >= 0.7 * (best - before));
+	tr_destroy(meas);
+	an_model_destroy(truth);
+	an_model_destroy(m);
+	return 0;
+}
+
 static int no_hidden_effect_no_false_find(void)
 {
 	core_err e;
@@ -827,6 +868,7 @@ int main(int argc, char **argv)
 	        {"hidden_wheel_inertia", hidden_wheel_inertia},
 	        {"hidden_assist_gain", hidden_assist_gain},
 	        {"hidden_cardan_joints", hidden_cardan_joints},
+	        {"hidden_cardan_joints_unknown_phase", hidden_cardan_joints_unknown_phase},
 	        {"no_hidden_effect_no_false_find", no_hidden_effect_no_false_find},
 	        {"multibody_hidden_relaxation_length", multibody_hidden_relaxation_length},
 	        {"multibody_hidden_pneumatic_trail", multibody_hidden_pneumatic_trail},
