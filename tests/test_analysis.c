@@ -239,6 +239,11 @@ static int hidden_cardan_joints_unknown_phase(void)
 	ENSURE(diag.significant && diag.c[diag.order[0]].p.eff == pm[0].eff);
 	an_fit_def fd = an_fit_default_def();
 	static an_fit f;
+	/* the amplitude alone, at the file's wrong phase, comes out biased */
+	ENSURE(an_fit_run(m, meas, pm, 1, &fd, &f, &e) == 0);
+	printf("amplitude alone at phase 0: %.5f +- %.5f\n", f.value[0], f.std[0]);
+	ENSURE(fabs(f.value[0] - 0.04) > 0.004);
+	an_param_set(m, &pm[0], 0.0);
 	ENSURE(an_fit_run(m, meas, pm, 2, &fd, &f, &e) == 0);
 	an_fit_print(&f, stdout);
 	const double before = channel_fit(&f.before, "steer_torque"),
