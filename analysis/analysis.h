@@ -11,10 +11,11 @@
  *             with MATLAB resid's 99 % band +-2.58/sqrt(N);
  *   diagnose  which effect of the effect library is missing or wrong: the
  *             signature of each candidate parameter is the change of the
- *             simulated outputs per unit parameter (finite difference of two
- *             whole re-simulations), ranked by orthogonal forward regression
+ *             simulated outputs per unit parameter (finite difference of
+ *             whole re-simulations: one-sided from neutral, central from a
+ *             value the file has), ranked by orthogonal forward regression
  *             (error-reduction ratio, Billings) on normalised columns;
- *             collinear candidates (|corr| > 0.85, "about 0.9") are reported as a group;
+ *             collinear candidates (|corr| > 0.9, "about 0.9") are reported as a group;
  *   fit       Levenberg-Marquardt on the simulation error, parameters +- std
  *             and their correlation, written to a NEW vehicle file.
  *
@@ -252,7 +253,7 @@ typedef struct an_diagnose_def {
 	const char *const *candidates; /* NULL: every applicable effect parameter */
 	int n_candidates;
 	double min_share; /* ERR below which a candidate is not significant, 0.05 */
-	double collinear; /* |corr| above which candidates are grouped, 0.85 */
+	double collinear; /* |corr| above which candidates are grouped, 0.9 */
 	int threads;      /* re-simulations in parallel (model clones), 1 or 2; default 2 */
 	an_progress_fn progress;
 	void *progress_user;
