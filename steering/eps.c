@@ -30,6 +30,9 @@
  *     sensor in series (K1), and the torque through the series pair is K1 (theta1 - theta2),
  *     which is what the sensor reads; that is used.
  *
+ * Column: K1, D1 act behind the intermediate shaft's Cardan joints, T12 = K1 (f(theta1) - theta2)
+ * + D1 (f' thetȧ1 - thetȧ2), and DOF 1 feels f'(theta1) T12 (steer_private.h; not in seed 001;
+ * eps = 0 gives the plain chain exactly).
  * Friction: LuGre at every DOF (seed 001 §2.1, eqs. 1-2), the rack's with load dependence.
  * Integration: semi-implicit (symplectic) Euler at dt_s; LuGre bristles implicit (lugre.c).
  * Angle drive: DOF 1 follows the imposed angle and rate; the rim torque is what imposes it,

@@ -16,6 +16,10 @@
  * rods replace the linkage term of eq. 6.3. (Td + Tm) is the torque at the rim: the driver's,
  * or on a rig the driver's plus the motor's; the caller passes it as driver_torque_nm.
  *
+ * The wheel drives Ksc, Bsc through the intermediate shaft's Cardan joints: theta_sw and its
+ * rate enter eqs. 6.1-6.2 as f(theta_sw), f' thetȧ_sw, and the column torque comes back times
+ * f' (steer_private.h; not in seed 002; eps = 0 gives eqs. 6.1-6.2 exactly).
+ *
  * Eq. 6.3 as extracted reads "Kt rp theta_t" and "2 KL rL (delta_F - yr rL)": the fractions
  * lost their bars; dimensionally a torque over the pinion radius and a kingpin torque over
  * the steering arm are forces, which is what is used.
