@@ -11,10 +11,11 @@
  *             with MATLAB resid's 99 % band +-2.58/sqrt(N);
  *   diagnose  which effect of the effect library is missing or wrong: the
  *             signature of each candidate parameter is the change of the
- *             simulated outputs per unit parameter (finite difference of two
- *             whole re-simulations), ranked by orthogonal forward regression
+ *             simulated outputs per unit parameter (finite difference of
+ *             whole re-simulations: one-sided from neutral, central from a
+ *             value the file has), ranked by orthogonal forward regression
  *             (error-reduction ratio, Billings) on normalised columns;
- *             collinear candidates (|corr| > 0.85, "about 0.9") are reported as a group;
+ *             collinear candidates (|corr| > 0.9, "about 0.9") are reported as a group;
  *   fit       Levenberg-Marquardt on the simulation error, parameters +- std
  *             and their correlation, written to a NEW vehicle file.
  *
@@ -193,6 +194,9 @@ typedef struct an_bins {
 	int n;
 	double lo[AN_NBINS], hi[AN_NBINS];
 	double rms[AN_NBINS], mean[AN_NBINS];
+	/* relative error: sum (r - mean r) yhat / sum yhat^2 in the bin, the share by which the
+	 * model's channel is too small there (a gain error, e.g. a ratio that varies with angle) */
+	double rel[AN_NBINS];
 	size_t count[AN_NBINS];
 } an_bins;
 
@@ -249,7 +253,7 @@ typedef struct an_diagnose_def {
 	const char *const *candidates; /* NULL: every applicable effect parameter */
 	int n_candidates;
 	double min_share; /* ERR below which a candidate is not significant, 0.05 */
-	double collinear; /* |corr| above which candidates are grouped, 0.85 */
+	double collinear; /* |corr| above which candidates are grouped, 0.9 */
 	int threads;      /* re-simulations in parallel (model clones), 1 or 2; default 2 */
 	an_progress_fn progress;
 	void *progress_user;
@@ -340,6 +344,10 @@ typedef struct an_gen_def {
 } an_gen_def;
 
 an_gen_def an_gen_default_def(void);
+/* The weave of the Cardan-joint example (docs/adding-an-effect.md): 180 deg at 0.2 Hz +
+ * 10 deg at 0.9 Hz, 20 km/h, 15 s; noise and bias as an_gen_default_def. */
+an_gen_def an_gen_cardan_def(void);
+#define AN_EXAMPLE_CARDAN_EPS 0.04 /* the ratio fluctuation the example was generated with */
 int an_generate(an_model *m, const an_gen_def *g, const char *vehicle_meta, tr_trace **out,
                 core_err *e);
 

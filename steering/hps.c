@@ -16,6 +16,10 @@
  * rods replace the linkage term of eq. 6.3. (Td + Tm) is the torque at the rim: the driver's,
  * or on a rig the driver's plus the motor's; the caller passes it as driver_torque_nm.
  *
+ * The wheel drives Ksc, Bsc through the intermediate shaft's Cardan joints: theta_sw and its
+ * rate enter eqs. 6.1-6.2 as f(theta_sw), f' thetȧ_sw, and the column torque comes back times
+ * f' (steer_private.h; not in seed 002; eps = 0 gives eqs. 6.1-6.2 exactly).
+ *
  * Eq. 6.3 as extracted reads "Kt rp theta_t" and "2 KL rL (delta_F - yr rL)": the fractions
  * lost their bars; dimensionally a torque over the pinion radius and a kingpin torque over
  * the steering arm are forces, which is what is used.
@@ -35,6 +39,7 @@ void steer_hps_derive(steer_system *s)
 	s->j[2] = d->rack.mass_kg;
 	s->k1 = d->column.stiffness_nm_rad;
 	s->d1 = d->column.damping_nm_s_rad;
+	steer_cardan_derive(s);
 }
 
 int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
@@ -63,8 +68,17 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const double twist = sp - y / rp;
 	const double tt =
 	        steer_torsion_bar_torque(d, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP), twist);
-	const double spd = w + (-ksc * (sp - th) - tt) / bsc; /* seed 002 eq. 6.2 */
-	const double tcol = bsc * (w - spd) + ksc * (th - sp);
+	/* Ksc, Bsc act behind the Cardan joints, which pass f' (tcol) back (steer_private.h) */
+	const int cardan = s->cardan_amp != 0.0;
+	double thc = th, wc = w, gear = 1.0;
+	if (cardan) {
+		thc = steer_cardan_angle(s, th, &gear);
+		wc = gear * w;
+	}
+	const double spd = wc + (-ksc * (sp - thc) - tt) / bsc; /* seed 002 eq. 6.2 */
+	double tcol = bsc * (wc - spd) + ksc * (thc - sp);
+	if (cardan)
+		tcol *= gear;
 	double tf = 0.0;
 	if (!STEER_OFF(s, STEER_FX_COLUMN_FRICTION))
 		tf = steer_lugre_step(&s->fr_col, w, 0.0, dt);
