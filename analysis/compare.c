@@ -538,7 +538,8 @@ int an_fails_compute(const tr_trace *meas, const tr_trace *pred, an_fails *f, co
 	f->scale = meas->ch[mc].scale_to_si;
 	const size_t n = meas->n_samples;
 	const double *tm = meas->ch[0].v;
-	double *res = malloc(n * sizeof *res), *rate = malloc(n * sizeof *rate);
+	double *res = malloc(n * sizeof *res),
+	       *rate = calloc(n ? n : 1, sizeof *rate); /* calloc: n = 0 reads none */
 	if (!res || !rate) {
 		free(res);
 		free(rate);
