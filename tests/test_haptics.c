@@ -1417,6 +1417,7 @@ static int drive_can_case(const char *rig, const char *id_hex, const char *enabl
 	ENSURE(f != NULL);
 	char line[256];
 	int n = 0, n_id = 0, bad = 0, n_enabled = 0, n_cia_enabled = 0, n_open = 0;
+	int n_emcy = 0, n_emcy_hb = 0; /* CiA 402 node 5: EMCY frames, and those of code 0x8130 */
 	while (fgets(line, sizeof line, f)) {
 		n++;
 		/* "(sec.usec) vcan0 ID#DATA" */
@@ -1433,6 +1434,10 @@ static int drive_can_case(const char *rig, const char *id_hex, const char *enabl
 			n_cia_enabled++;
 		if (!strncmp(frame, open_frame, strlen(open_frame)))
 			n_open++;
+		if (!strncmp(frame, "085#", 4)) {
+			n_emcy++;
+			n_emcy_hb += !strncmp(frame, "085#3081", 8);
+		}
 	}
 	fclose(f);
 	char names[128];
@@ -1454,6 +1459,13 @@ static int drive_can_case(const char *rig, const char *id_hex, const char *enabl
 	 * the rig path. */
 	uint32_t timing = HAP_FAULT_BIT(HAP_FAULT_OVERRUN) | HAP_FAULT_BIT(HAP_FAULT_WATCHDOG) |
 	                  HAP_FAULT_BIT(HAP_FAULT_HEARTBEAT_LOST); /* a guest stalled > 100 ms */
+	/* The simulated CiA 402 drive consumes steerlab's heartbeat too: the same
+	 * stall, seen from its side, is its EMCY 0x8130 (life guard or heartbeat
+	 * error) and so a DRIVE_FAULT. Only that drive fault is timing; any EMCY
+	 * of another code still fails. */
+	if (id_hex[0] == '2' && (faults & HAP_FAULT_BIT(HAP_FAULT_HEARTBEAT_LOST)) && n_emcy > 0 &&
+	    n_emcy == n_emcy_hb)
+		timing |= HAP_FAULT_BIT(HAP_FAULT_DRIVE_FAULT);
 	ENSURE((faults & ~timing) == 0);
 	ENSURE(rc == 0 || (rc == 1 && faults != 0));
 	if (faults)
