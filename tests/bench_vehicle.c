@@ -39,7 +39,11 @@ static core_stats stats_us(double *x, size_t n)
 	return s;
 }
 
-static int step_bench(const veh_def *d, veh_engine eng, double *median_us)
+/* One 10 s weave, every step timed. parts = 0: the whole step only (two clock
+ * reads a step, the figure to hold against the goal); parts = 1: also the
+ * tyres, the steering sub-steps and the multibody (three more reads, some
+ * 0.1 us on this machine, which is why the whole step is timed apart). */
+static int step_bench(const veh_def *d, veh_engine eng, int parts, double *median_us)
 {
 	veh_maneuver_def md = veh_maneuver_default_def(VEH_MAN_WEAVE);
 	md.duration_s = 10.0;
@@ -52,7 +56,7 @@ static int step_bench(const veh_def *d, veh_engine eng, double *median_us)
 	veh_create_def cd = veh_create_default_def();
 	cd.engine = eng;
 	cd.speed_mps = md.speed_mps;
-	cd.time_steps = 1;
+	cd.time_steps = parts ? 2 : 1;
 	veh *v = NULL;
 	if (veh_create(d, &cd, &v, &e))
 		return printf("create: %s\n", e.msg), 1;
@@ -86,6 +90,10 @@ static int step_bench(const veh_def *d, veh_engine eng, double *median_us)
 	static const char *const part[4] = {"full step", "  tyres + road", "  steering x10",
 	                                    "  multibody"};
 	for (int k = 0; k < 4; k++) {
+		if (parts != (k > 0)) {
+			free(t[k]);
+			continue;
+		}
 		core_stats s = stats_us(t[k], n);
 		printf("%-9s %-16s %8.2f %8.2f %8.2f us   (%d bodies, %d constraints, size %d)\n",
 		       info.engine, part[k], s.min, s.median, s.max, info.bodies, info.constraints,
@@ -119,8 +127,11 @@ int main(int argc, char **argv)
 	       d.name, d.substeps);
 	printf("%-9s %-16s %8s %8s %8s\n", "engine", "part", "min", "median", "max");
 	double med_ode = 0, med_ml = 0;
-	if (step_bench(&d, VEH_ENGINE_MASSLESS, &med_ml) ||
-	    step_bench(&d, VEH_ENGINE_ODE, &med_ode))
+	double unused;
+	if (step_bench(&d, VEH_ENGINE_MASSLESS, 0, &med_ml) ||
+	    step_bench(&d, VEH_ENGINE_MASSLESS, 1, &unused) ||
+	    step_bench(&d, VEH_ENGINE_ODE, 0, &med_ode) ||
+	    step_bench(&d, VEH_ENGINE_ODE, 1, &unused))
 		return 1;
 	printf("\nODE / massless, median full step: %.2fx\n\n", med_ode / med_ml);
 

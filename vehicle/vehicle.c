@@ -558,7 +558,7 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 		            smooth_sign(ws.spin_rad_s, 1.0);
 		veh_mb_apply_wheel_torque(v->mb, w, in->wheel_torque_nm[w] - rr);
 	}
-	long long t1 = v->cd.time_steps ? core_now_ns() : 0;
+	long long t1 = v->cd.time_steps > 1 ? core_now_ns() : 0;
 	/* 4: the steering system, sub-stepped (seed 001: 0.1 ms in 1 ms) */
 	steer_input si;
 	memset(&si, 0, sizeof si);
@@ -603,12 +603,12 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	veh_mb_set_rack(v->mb, v->so.rack_pos_m, v->so.rack_vel_m_s);
 	v->rack_accel = (v->so.rack_vel_m_s - v->rack_vel_prev) / dt;
 	v->rack_vel_prev = v->so.rack_vel_m_s;
-	long long t2 = v->cd.time_steps ? core_now_ns() : 0;
+	long long t2 = v->cd.time_steps > 1 ? core_now_ns() : 0;
 	core_err me;
 	core_err_clear(&me);
 	if (veh_mb_step(v->mb, &me) != CORE_OK)
 		return fail(v, e, CORE_ENUM, "multibody: %s", me.msg);
-	long long t3 = v->cd.time_steps ? core_now_ns() : 0;
+	long long t3 = v->cd.time_steps > 1 ? core_now_ns() : 0;
 	v->steps++;
 	read_state(v);
 	v->st.throttle = in->throttle;
@@ -616,9 +616,11 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	int r = check_state(v, e);
 	if (v->cd.time_steps) {
 		v->st.step_time_s = 1e-9 * (double)(core_now_ns() - t0);
-		v->st.tire_time_s = 1e-9 * (double)(t1 - t0);
-		v->st.steer_time_s = 1e-9 * (double)(t2 - t1);
-		v->st.mb_time_s = 1e-9 * (double)(t3 - t2);
+		if (v->cd.time_steps > 1) {
+			v->st.tire_time_s = 1e-9 * (double)(t1 - t0);
+			v->st.steer_time_s = 1e-9 * (double)(t2 - t1);
+			v->st.mb_time_s = 1e-9 * (double)(t3 - t2);
+		}
 	}
 	return r;
 }

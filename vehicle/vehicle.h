@@ -178,7 +178,8 @@ typedef struct veh_create_def {
 	veh_engine engine;
 	veh_input_kind input; /* the steering system's input */
 	double speed_mps;     /* initial forward speed */
-	int time_steps;       /* 1: measure each veh_step's wall time into state.step_time_s */
+	int time_steps; /* 1: measure each veh_step's wall time into state.step_time_s; 2: also
+	                 * its parts (tire_, steer_, mb_time_s), three more clock reads */
 } veh_create_def;
 
 veh_create_def veh_create_default_def(void);
