@@ -274,9 +274,61 @@ static void rows_rotation_lock(const eng_world *w, const eng_joint *j, const end
 	}
 }
 
+/* A distance link between two bodies (the massless links: all but a few of
+ * the vehicle's rows), sliding end or not: the general path's arithmetic in
+ * the same order, without its copies and zero fills. */
+static void rows_distance_bodies(const eng_world *w, const eng_joint *j, eng_row *r)
+{
+	const eng_body *ba = &w->body[j->a], *bb = &w->body[j->b];
+	double p[3], ra[3], rb[3], Pa[3], Pb[3], Pda[3], Pdb[3], t[3];
+	if (j->slides) {
+		double h = w->drive_start ? w->def.dt_s : 0.0;
+		double sp = j->slide_pos - h * j->slide_vel;
+		for (int k = 0; k < 3; k++)
+			p[k] = j->pa[k] + sp * j->us[k];
+	} else {
+		v3_copy(p, j->pa);
+	}
+	m3_mul_v(ra, ba->R, p);
+	v3_add(Pa, ba->x, ra);
+	v3_cross(t, ba->w, ra);
+	v3_add(Pda, ba->v, t);
+	if (j->slides) {
+		double u[3];
+		m3_mul_v(u, ba->R, j->us);
+		v3_axpy(Pda, j->slide_vel, u);
+	}
+	m3_mul_v(rb, bb->R, j->pb);
+	v3_add(Pb, bb->x, rb);
+	v3_cross(t, bb->w, rb);
+	v3_add(Pdb, bb->v, t);
+	double d[3], dd[3], L = j->length;
+	v3_sub(d, Pb, Pa);
+	v3_sub(dd, Pdb, Pda);
+	double il = 1.0 / L;
+	for (int k = 0; k < 3; k++) {
+		r->jb[k] = d[k] * il;
+		r->ja[k] = -d[k] * il;
+	}
+	v3_cross(t, rb, d);
+	for (int k = 0; k < 3; k++)
+		r->jb[3 + k] = t[k] * il;
+	v3_cross(t, ra, d);
+	for (int k = 0; k < 3; k++)
+		r->ja[3 + k] = -t[k] * il;
+	r->phi = (v3_dot(d, d) - L * L) * 0.5 * il;
+	r->phidot = v3_dot(d, dd) * il;
+	r->acc = 0.0;
+	r->drive = 0;
+}
+
 void eng_joint_rows(const eng_world *w, const eng_joint *j, eng_row *out, int phi_only)
 {
 	(void)phi_only;
+	if (j->type == ENG_JOINT_DISTANCE && j->a != ENG_GROUND && j->b != ENG_GROUND) {
+		rows_distance_bodies(w, j, out);
+		return;
+	}
 	end_kin A, B;
 	double Ra[3][3], Rb[3][3];
 	if (j->slides) {
