@@ -21,6 +21,20 @@ if(STEERLAB_SANITIZE)
 	add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Link-time optimisation for the optimised builds: the steering sub-step
+# calls across files (LuGre, the EPS functions, the lookup tables) ten times
+# a vehicle step, and inlining them across files took the massless vehicle
+# step from 5.30 to 4.89 us median with the same bits (docs/BENCHMARKS.md).
+if(NOT STEERLAB_SANITIZE AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$")
+	include(CheckIPOSupported)
+	check_ipo_supported(RESULT STEERLAB_IPO OUTPUT STEERLAB_IPO_WHY LANGUAGES C)
+	if(STEERLAB_IPO)
+		set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+	else()
+		message(STATUS "link-time optimisation not available: ${STEERLAB_IPO_WHY}")
+	endif()
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_library(M_LIB m REQUIRED)
 
