@@ -4,7 +4,8 @@
  *   steerlab drive --rig sim|cia402:IFACE:NODE|odrive:IFACE:NODE|evdev:DEVICE
  *                  [--vehicle V] [--engine massless|ode] [--steering eps|hydraulic|FILE]
  *                  [--rate HZ] [--duration S] [-o session.csv] [--script PROFILE]
- *                  [--candump FILE] [--no-comp] [--max-torque NM] [--help]
+ *                  [--candump FILE] [--no-comp] [--max-torque NM] [--spin-us N|auto]
+ *                  [--help]
  *
  * Threads:
  *   - the servo thread (haptics/servo.c): reads the wheel, steps the model
@@ -933,7 +934,7 @@ static void usage(FILE *f)
 	        "                      [--steering eps|hydraulic|FILE] [--rate HZ] [--duration S]\n"
 	        "                      [-o session.csv] [--script PROFILE] [--candump FILE]\n"
 	        "                      [--no-comp] [--max-torque NM] [--cpu N] [--offline]\n"
-	        "                      [--help]\n\n"
+	        "                      [--spin-us N|auto] [--help]\n\n"
 	        "Drive on the rig: the wheel steers, the motor renders the torque the model\n"
 	        "computes. Keys (raw terminal): up/w down/s speed +-5 km/h, left/a right/d steer\n"
 	        "the simulated rig's hand, space EMERGENCY STOP, r re-arm, q quit. SIGINT/SIGTERM\n"
@@ -960,7 +961,15 @@ static void usage(FILE *f)
 	        "  --view           the live view in a window (needs a display; not in the\n"
 	        "                   statically linked VM test programs)\n"
 	        "  --max-torque NM  torque clamp at the wheel (default 15, never above the "
-	        "rig's)\n");
+	        "rig's)\n"
+	        "  --cpu N          pin the servo thread to CPU N\n"
+	        "  --spin-us N|auto the servo's wait: sleep to N us before each deadline, then\n"
+	        "                   spin on the clock to it (0 = sleep only, at most %.0f%% of "
+	        "the\n"
+	        "                   period); auto (default): 0 below %.0f Hz, %.0f%% of the\n"
+	        "                   period from there (docs/rig.md, Real time)\n",
+	        100.0 * HAP_SPIN_MAX_FRACTION, HAP_SPIN_DEFAULT_FROM_HZ,
+	        100.0 * HAP_SPIN_DEFAULT_FRACTION);
 }
 
 static int parse_double(const char *flag, const char *s, double lo, double hi, double *out)
@@ -1035,6 +1044,7 @@ int cmd_drive_run(int argc, char **argv)
 {
 	const char *rig_s = "sim", *vehicle = NULL, *engine = "massless", *steering = "eps";
 	const char *out_path = "steerlab-drive.csv", *script = NULL, *candump_path = NULL;
+	const char *spin_s = "auto";
 	double rate = 1000.0, duration = 0.0, max_torque = 15.0;
 	int comp = 1, offline = 0, bench = 0, cpu = -1;
 	for (int i = 1; i < argc; i++) {
@@ -1053,12 +1063,12 @@ int cmd_drive_run(int argc, char **argv)
 		} else if (!strcmp(a, "--offline")) {
 			offline = 1;
 			takes = 0;
-		} else if (!v &&
-		           (!strcmp(a, "--rig") || !strcmp(a, "--vehicle") ||
-		            !strcmp(a, "--engine") || !strcmp(a, "--steering") ||
-		            !strcmp(a, "--rate") || !strcmp(a, "--duration") || !strcmp(a, "-o") ||
-		            !strcmp(a, "--script") || !strcmp(a, "--candump") ||
-		            !strcmp(a, "--max-torque") || !strcmp(a, "--cpu"))) {
+		} else if (!v && (!strcmp(a, "--rig") || !strcmp(a, "--vehicle") ||
+		                  !strcmp(a, "--engine") || !strcmp(a, "--steering") ||
+		                  !strcmp(a, "--rate") || !strcmp(a, "--duration") ||
+		                  !strcmp(a, "-o") || !strcmp(a, "--script") ||
+		                  !strcmp(a, "--candump") || !strcmp(a, "--max-torque") ||
+		                  !strcmp(a, "--cpu") || !strcmp(a, "--spin-us"))) {
 			fprintf(stderr, "steerlab drive: %s needs a value (see --help)\n", a);
 			return CLI_USAGE;
 		} else if (!strcmp(a, "--rig")) {
@@ -1084,6 +1094,8 @@ int cmd_drive_run(int argc, char **argv)
 		} else if (!strcmp(a, "--max-torque")) {
 			if (parse_double(a, v, 0.0, 100.0, &max_torque))
 				return CLI_USAGE;
+		} else if (!strcmp(a, "--spin-us")) {
+			spin_s = v;
 		} else if (!strcmp(a, "--cpu")) {
 			double c;
 			if (parse_double(a, v, 0.0, 1023.0, &c) || c != floor(c))
@@ -1101,6 +1113,11 @@ int cmd_drive_run(int argc, char **argv)
 		return CLI_USAGE;
 	}
 	core_err e;
+	long long spin_ns = 0;
+	if (hap_spin_parse("--spin-us", spin_s, rate, &spin_ns, &e) != 0) {
+		fprintf(stderr, "steerlab drive: %s\n", e.msg);
+		return CLI_USAGE;
+	}
 	drive_rig_spec spec;
 	if (drive_rig_parse(rig_s, &spec, &e) != 0) {
 		fprintf(stderr, "steerlab drive: %s\n", e.msg);
@@ -1224,6 +1241,7 @@ int cmd_drive_run(int argc, char **argv)
 		        rate);
 	}
 	sd.cpu = cpu;
+	sd.spin_ns = spin_ns;
 	sd.ring_buf = ring;
 	sd.ring_capacity = cap;
 	if (!ring || hap_servo_init(&servo, &sd, &e) != 0) {

@@ -6,6 +6,12 @@
  *
  *   steerlab timing [--rig sim] [--rates 1000,2000,4000] [--duration S]
  *                   [--vehicle V] [--engine massless|ode] [--model vehicle|bench|none]
+ *                   [--cpu N] [--spin-us N|auto] [--sched fifo|other] [--baseline]
+ *
+ * --baseline runs the machine's own stall count (haptics/baseline.c) on the
+ * servo's CPU under its policy, half the duration before and half after
+ * each rate's loop, and prints it under the table: the misses an ideal
+ * loop would have suffered on this machine in the same run.
  */
 #include "commands.h"
 #include "drive.h"
@@ -23,14 +29,27 @@ static void usage(FILE *f)
 	fprintf(f,
 	        "usage: steerlab timing [--rig sim] [--rates 1000,2000,4000] [--duration S]\n"
 	        "                       [--vehicle V] [--engine massless|ode]\n"
-	        "                       [--model vehicle|bench|none] [--cpu N]\n\n"
+	        "                       [--model vehicle|bench|none] [--cpu N]\n"
+	        "                       [--spin-us N|auto] [--sched fifo|other] [--baseline]\n\n"
 	        "Runs the real-time servo loop on the simulated rig (the hand weaving the wheel)\n"
 	        "for S seconds at each rate (default 10 s) and prints the loop table: compute\n"
 	        "time and wake-up latency, average / median / p99.9 / maximum / minimum, and\n"
 	        "deadline misses. --model: vehicle (the default when built in; --vehicle names\n"
 	        "it, default ev), bench (the steering bench model, not the vehicle), none (the\n"
 	        "rig, compensation and safety only). --cpu pins the servo thread.\n"
-	        "Exit 1 when a run missed a deadline.\n");
+	        "  --spin-us N|auto  hybrid wait: sleep to N us before each deadline, then spin\n"
+	        "                    on the clock to it; 0 = sleep only; at most %.0f%% of the\n"
+	        "                    period; auto (default) = 0 below %.0f Hz, %.0f%% of the\n"
+	        "                    period from there\n"
+	        "  --sched P         fifo (default: SCHED_FIFO 80 where permitted) or other\n"
+	        "                    (normal scheduling)\n"
+	        "  --baseline        also count the machine's own stalls: a bare clock-reading\n"
+	        "                    loop on the same CPU and policy, half the duration before\n"
+	        "                    and half after each rate (under SCHED_FIFO in 0.2 s bursts\n"
+	        "                    with 0.05 s rests, below the RT throttling budget)\n"
+	        "Exit 1 when a run missed a deadline.\n",
+	        100.0 * HAP_SPIN_MAX_FRACTION, HAP_SPIN_DEFAULT_FROM_HZ,
+	        100.0 * HAP_SPIN_DEFAULT_FRACTION);
 }
 
 static int model_none(void *ctx, const hap_wheel_state *w, double dt_s, double *torque_nm)
@@ -44,6 +63,25 @@ static int model_none(void *ctx, const hap_wheel_state *w, double dt_s, double *
 
 #define MAX_RATES 8
 
+static int run_baseline(const hap_baseline_def *bd, hap_gaps *g, double rate_hz, const char *when,
+                        int *fifo_ok)
+{
+	core_err e;
+	char msg[160];
+	int ok = 0;
+	fprintf(stderr, "steerlab timing: %.0f Hz: machine baseline %s the loop, %.0f s ...\n",
+	        rate_hz, when, bd->duration_s);
+	hap_gaps *gl[1] = {g};
+	if (hap_baseline_run(bd, gl, 1, &ok, msg, sizeof msg, &e) != 0) {
+		fprintf(stderr, "steerlab timing: %s\n", e.msg);
+		return -1;
+	}
+	if (msg[0])
+		fprintf(stderr, "steerlab timing: baseline: %s\n", msg);
+	*fifo_ok &= ok || bd->rt_priority == 0;
+	return 0;
+}
+
 int cmd_timing_run(int argc, char **argv)
 {
 	const char *rig_s = "sim", *rates_s = "1000,2000,4000", *vehicle = NULL;
@@ -53,12 +91,17 @@ int cmd_timing_run(int argc, char **argv)
 	const char *engine = "massless", *model_s = "bench";
 #endif
 	double duration = 10.0;
-	int cpu = -1;
+	int cpu = -1, fifo = 1, baseline = 0;
+	const char *spin_s = "auto";
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
 			usage(stdout);
 			return CLI_OK;
+		}
+		if (!strcmp(a, "--baseline")) {
+			baseline = 1;
+			continue;
 		}
 		if (!v) {
 			fprintf(stderr,
@@ -77,7 +120,20 @@ int cmd_timing_run(int argc, char **argv)
 			engine = v;
 		else if (!strcmp(a, "--model"))
 			model_s = v;
-		else if (!strcmp(a, "--cpu")) {
+		else if (!strcmp(a, "--spin-us"))
+			spin_s = v;
+		else if (!strcmp(a, "--sched")) {
+			if (!strcmp(v, "fifo"))
+				fifo = 1;
+			else if (!strcmp(v, "other"))
+				fifo = 0;
+			else {
+				fprintf(stderr,
+				        "steerlab timing: --sched '%s': expected fifo or other\n",
+				        v);
+				return CLI_USAGE;
+			}
+		} else if (!strcmp(a, "--cpu")) {
 			char *end;
 			long c = strtol(v, &end, 10);
 			if (*end || c < 0 || c > 1023) {
@@ -147,8 +203,20 @@ int cmd_timing_run(int argc, char **argv)
 		fprintf(stderr, "steerlab timing: --rates: no rate given\n");
 		return CLI_USAGE;
 	}
+	long long spin_ns[MAX_RATES];
+	for (int k = 0; k < n_rates; k++)
+		if (hap_spin_parse("--spin-us", spin_s, rates[k], &spin_ns[k], &e) != 0) {
+			fprintf(stderr, "steerlab timing: %s\n", e.msg);
+			return CLI_USAGE;
+		}
 
 	static hap_servo servo[MAX_RATES];
+	static hap_gaps gaps[MAX_RATES];
+	hap_baseline_def bd = hap_baseline_default_def();
+	bd.duration_s = duration * 0.5;
+	bd.rt_priority = fifo ? hap_servo_default_def().rt_priority : 0;
+	bd.cpu = cpu;
+	int base_fifo = 1;
 	char labels_buf[MAX_RATES][32];
 	const char *labels[MAX_RATES];
 	const hap_servo_stats *stats[MAX_RATES];
@@ -196,6 +264,17 @@ int cmd_timing_run(int argc, char **argv)
 		sd.ring_buf = ring;
 		sd.ring_capacity = cap;
 		sd.cpu = cpu;
+		sd.spin_ns = spin_ns[k];
+		if (!fifo)
+			sd.rt_priority = 0;
+		hap_gaps *gk = &gaps[k];
+		hap_gaps_init(gk, (long long)llround(1e9 / rates[k]));
+		if (baseline && run_baseline(&bd, gk, rates[k], "before", &base_fifo) != 0) {
+			free(ring);
+			hap_device_close(&dev);
+			drive_model_destroy(model);
+			return CLI_FAIL;
+		}
 		if (!ring || hap_servo_init(&servo[k], &sd, &e) != 0 ||
 		    hap_servo_start(&servo[k], &e) != 0) {
 			fprintf(stderr, "steerlab timing: %s\n", ring ? e.msg : "out of memory");
@@ -229,14 +308,35 @@ int cmd_timing_run(int argc, char **argv)
 		hap_device_close(&dev);
 		drive_model_destroy(model);
 		free(ring);
+		if (baseline && run_baseline(&bd, gk, rates[k], "after", &base_fifo) != 0)
+			return CLI_FAIL;
 		any_miss |= servo[k].stats.misses > 0;
 		snprintf(labels_buf[k], sizeof labels_buf[k], "%.0f Hz", rates[k]);
 		labels[k] = labels_buf[k];
 		stats[k] = &servo[k].stats;
 	}
-	printf("servo loop, simulated rig (seed 000 Table 1), %s; %.0f s per rate, %s\n",
+	char where[32] = "";
+	if (cpu >= 0)
+		snprintf(where, sizeof where, ", CPU %d", cpu);
+	printf("servo loop, simulated rig (seed 000 Table 1), %s; %.0f s per rate, %s%s\n",
 	       strcmp(model_s, "none") ? "model as listed above" : what, duration,
-	       rt_ok ? "SCHED_FIFO" : "normal scheduling (SCHED_FIFO not permitted)");
+	       !fifo   ? "normal scheduling (--sched other)"
+	       : rt_ok ? "SCHED_FIFO 80"
+	               : "normal scheduling (SCHED_FIFO not permitted)",
+	       where);
 	hap_stats_print(stdout, stats, n_rates, labels);
+	if (baseline) {
+		printf("baseline: a bare CLOCK_MONOTONIC loop on the same CPU, %s, %.3g s before "
+		       "and %.3g s after each rate; forced misses = the deadlines an ideal loop "
+		       "(no work, no sleep) would have missed\n",
+		       !fifo       ? "normal scheduling"
+		       : base_fifo ? "SCHED_FIFO 80 in 0.2 s bursts"
+		                   : "normal scheduling (SCHED_FIFO not permitted)",
+		       bd.duration_s, bd.duration_s);
+		const hap_gaps *gp[MAX_RATES];
+		for (int k = 0; k < n_rates; k++)
+			gp[k] = &gaps[k];
+		hap_baseline_print(stdout, gp, stats, n_rates);
+	}
 	return any_miss ? CLI_FAIL : CLI_OK;
 }

@@ -7,6 +7,9 @@ add_library(steerlab_haptics STATIC
 	safety.c
 	comp.c
 	servo.c
+	wait.c
+	baseline.c
+	rt_thread.c
 	profile.c
 	sim.c
 	evdev.c

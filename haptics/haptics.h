@@ -295,14 +295,114 @@ double hap_hist_quantile(const hap_hist *h, double q); /* from the bins, 1% reso
 typedef struct hap_servo_stats {
 	double rate_hz;
 	uint64_t periods;
-	uint64_t misses; /* deadlines missed (a period woken later than its successor's deadline) */
-	hap_hist latency; /* wake-up latency: actual wake time - deadline */
+	/* Deadlines missed: a period whose work finished after the next
+	 * deadline (a wake-up later than the next deadline is one, and counts
+	 * every deadline it skipped). */
+	uint64_t misses;
+	hap_hist latency; /* wake-up latency: end of the wait - deadline */
 	hap_hist compute; /* read + model + safety + command */
+	/* The wait (wait.c): how late the sleep woke against its target
+	 * (deadline - spin_ns); equal to the latency without spinning. */
+	hap_hist timer_late;
+	long long spin_ns;      /* the hybrid wait's spin margin (0: sleep only) */
+	uint64_t spin_overshot; /* periods whose sleep woke after the deadline (no spin) */
+	double cpu_s;           /* the servo thread's CPU time (CLOCK_THREAD_CPUTIME_ID) */
+	double wall_s;          /* the servo thread's run time */
 } hap_servo_stats;
 
-/* Prints the Table 3 form: average / p99.9 / maximum / minimum in ms, misses. */
+/* Prints the Table 3 form: average / p99.9 / maximum / minimum in ms, misses,
+ * then the wait: spin margin, timer lateness, the thread's CPU share. */
 void hap_stats_print(FILE *f, const hap_servo_stats *const *stats, int n,
                      const char *const *labels);
+
+/* ------------------------------------------------------------------------ */
+/* Waiting for a deadline (wait.c): sleep, or sleep then spin                */
+
+/* The clock a wait reads and sleeps on: the servo thread's is
+ * hap_clock_monotonic(); tests inject a fake one. */
+typedef struct hap_clock {
+	long long (*now_ns)(void *ctx);
+	/* Sleeps until t_ns on this clock (absolute). May return early (a
+	 * signal): the wait reads the clock again and sleeps the rest. */
+	void (*sleep_until_ns)(void *ctx, long long t_ns);
+	void *ctx;
+} hap_clock;
+
+/* CLOCK_MONOTONIC with clock_nanosleep(TIMER_ABSTIME). */
+const hap_clock *hap_clock_monotonic(void);
+
+typedef struct hap_wait_result {
+	long long woke_ns; /* first clock reading at or after the sleep target */
+	long long end_ns;  /* when the wait returned: >= the deadline */
+	long long spins;   /* clock readings in the spin phase (0: the sleep overshot) */
+} hap_wait_result;
+
+/* The hybrid wait: sleeps until deadline_ns - spin_ns (again after an
+ * early return, so the spin phase never starts before that target), then
+ * reads the clock in a busy loop until deadline_ns. spin_ns <= 0 sleeps to
+ * the deadline. Returns the end time (>= deadline_ns); r may be NULL. */
+long long hap_wait_until(const hap_clock *c, long long deadline_ns, long long spin_ns,
+                         hap_wait_result *r);
+
+/* The spin margin never exceeds this fraction of the period: the thread
+ * sleeps at least the rest, far below the kernel's RT throttling budget
+ * (sched_rt_runtime_us, 95 % by default) under SCHED_FIFO. */
+#define HAP_SPIN_MAX_FRACTION 0.9
+/* The default (HAP_SPIN_AUTO): spin this fraction of the period at this
+ * rate and above, sleep only below (measured, docs/BENCHMARKS.md). */
+#define HAP_SPIN_DEFAULT_FROM_HZ  2000.0
+#define HAP_SPIN_DEFAULT_FRACTION 0.4
+#define HAP_SPIN_AUTO             (-1LL)
+
+long long hap_spin_default_ns(double rate_hz);
+long long hap_spin_max_ns(double rate_hz);
+/* A command line's spin margin: "auto" or microseconds, checked against the
+ * rate; the message names flag ("--spin-us"). 0 or CORE_EINVAL/CORE_ERANGE. */
+int hap_spin_parse(const char *flag, const char *text, double rate_hz, long long *spin_ns,
+                   core_err *e);
+
+/* ------------------------------------------------------------------------ */
+/* The machine's own stalls (baseline.c)                                     */
+
+/* Gaps between consecutive clock readings, held against a loop period. */
+typedef struct hap_gaps {
+	long long period_ns;
+	long long grid0_ns; /* the deadline grid's origin: the first reading */
+	long long last_ns;  /* the previous reading, -1 after a break */
+	long long span_ns;  /* time covered by readings (sum of the intervals) */
+	long long max_gap_ns;
+	uint64_t reads;
+	uint64_t over_period; /* gaps longer than the period */
+	uint64_t over_1ms;    /* gaps longer than 1 ms */
+	/* deadlines grid0 + k·period an ideal loop (no work, never asleep)
+	 * would have missed: d in a gap (a, b) with b > d + period */
+	uint64_t forced_misses;
+	int started;
+} hap_gaps;
+
+void hap_gaps_init(hap_gaps *g, long long period_ns);
+/* One clock reading (non-decreasing). */
+void hap_gaps_add(hap_gaps *g, long long t_ns);
+/* The next reading starts a new stretch: the time in between is no gap. */
+void hap_gaps_break(hap_gaps *g);
+
+typedef struct hap_baseline_def {
+	double duration_s; /* reading time to cover (rests not counted) */
+	int rt_priority;   /* as the servo: SCHED_FIFO priority, 0 = normal scheduling */
+	int cpu;           /* pin to this CPU, -1 = don't */
+	double burst_s;    /* read this long, then rest (RT throttling, baseline.c) */
+	double rest_s;
+} hap_baseline_def;
+
+hap_baseline_def hap_baseline_default_def(void);
+/* Runs the bare clock-reading loop on its own thread (the servo's policy and
+ * CPU) and feeds every reading into each of gaps[0..n-1]. *rt_ok (may be
+ * NULL) says whether SCHED_FIFO was granted, msg (may be NULL) why not. */
+int hap_baseline_run(const hap_baseline_def *def, hap_gaps *const *gaps, int n, int *rt_ok,
+                     char *msg, size_t cap, core_err *e);
+/* Rows under hap_stats_print's, one column per gaps (same labels). */
+void hap_baseline_print(FILE *f, const hap_gaps *const *gaps, const hap_servo_stats *const *stats,
+                        int n);
 
 /* ------------------------------------------------------------------------ */
 /* The servo loop                                                            */
@@ -340,10 +440,15 @@ typedef struct hap_servo_def {
 	void *model_ctx;
 	hap_safety_def safety;
 	hap_comp_def comp;
-	int compensate;       /* 1: add the rig compensation (default 1) */
-	int rt_priority;      /* SCHED_FIFO priority (default 80); 0 = normal scheduling */
-	int cpu;              /* pin the thread to this CPU, -1 = don't */
-	int lock_memory;      /* mlockall (default 1) */
+	int compensate;  /* 1: add the rig compensation (default 1) */
+	int rt_priority; /* SCHED_FIFO priority (default 80); 0 = normal scheduling */
+	int cpu;         /* pin the thread to this CPU, -1 = don't */
+	int lock_memory; /* mlockall (default 1) */
+	/* The hybrid wait's spin margin (wait.c): sleep to the deadline minus
+	 * this, spin on the clock to the deadline. 0 = sleep only; HAP_SPIN_AUTO
+	 * (the default) = hap_spin_default_ns(rate_hz); at most
+	 * hap_spin_max_ns(rate_hz). */
+	long long spin_ns;
 	hap_sample *ring_buf; /* caller memory for the sample ring (may be NULL) */
 	size_t ring_capacity; /* power of two */
 	int arm_on_start;     /* arm (enable + fade-in) at start (default 1) */
@@ -359,6 +464,7 @@ typedef struct hap_servo {
 	hap_servo_stats stats;
 	double dt_s;
 	long long period_ns;
+	long long spin_ns;    /* resolved spin margin */
 	hap_wheel_state last; /* last good wheel sample */
 	uint32_t last_seq;
 	int have_sample;

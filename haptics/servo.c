@@ -4,20 +4,29 @@
  * Threading: hap_servo_start() creates one thread, SCHED_FIFO where the
  * process may (root or CAP_SYS_NICE or an rtprio rlimit; otherwise it says
  * why and runs under normal scheduling), locks memory (mlockall) and
- * pre-faults its stack. The thread sleeps to absolute deadlines with
- * clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME): deadline k is
- * t0 + k·period, so timing errors never accumulate. A wake-up later than
- * the next deadline counts the periods it skipped as deadline misses and
- * resynchronises to the next deadline still ahead (the safety filter's
- * overrun bucket turns repeated misses into a fault).
+ * pre-faults its stack. The thread waits for absolute deadlines: deadline
+ * k is t0 + k·period, so timing errors never accumulate. The wait
+ * (hap_wait_until, wait.c) sleeps with clock_nanosleep(CLOCK_MONOTONIC,
+ * TIMER_ABSTIME), to the deadline or, with a spin margin (spin_ns), to the
+ * margin before it and then spins on the clock to the deadline.
+ *
+ * Bookkeeping, the same with or without spinning: the latency of a period
+ * is the end of its wait minus its deadline; a deadline is missed when
+ * the period's work finishes after the next deadline. A wake-up later
+ * than the next deadline counts every deadline it skipped and runs the
+ * period for the last of them; work that ends after the next deadline
+ * counts the deadlines it ran past; either way the loop resynchronises to
+ * the next deadline still ahead, and the misses reach the safety filter's
+ * overrun bucket (repeated misses are a fault) in the period that follows
+ * them.
  *
  * One period is hap_servo_step(), which is deterministic given the device
  * and the model, so tests drive it with a fake clock. Other threads reach
  * the servo thread only through atomics (e-stop, re-arm, stop) and the
  * sample ring; nothing on this path allocates, locks or does file I/O.
  */
-#define _GNU_SOURCE /* CPU_SET, pthread_setaffinity_np */
 #include "haptics.h"
+#include "rt_thread.h"
 
 #include <errno.h>
 #include <math.h>
@@ -39,6 +48,7 @@ hap_servo_def hap_servo_default_def(void)
 	d.rt_priority = 80;
 	d.cpu = -1;
 	d.lock_memory = 1;
+	d.spin_ns = HAP_SPIN_AUTO;
 	d.arm_on_start = 1;
 	return d;
 }
@@ -63,9 +73,19 @@ int hap_servo_init(hap_servo *s, const hap_servo_def *def, core_err *e)
 		                   def->rate_hz);
 	if (def->safety.watchdog_periods < 1)
 		return core_errorf(e, CORE_ERANGE, "servo: watchdog_periods must be >= 1");
+	long long spin_max = hap_spin_max_ns(def->rate_hz);
+	long long spin =
+	        def->spin_ns == HAP_SPIN_AUTO ? hap_spin_default_ns(def->rate_hz) : def->spin_ns;
+	if (spin < 0 || spin > spin_max)
+		return core_errorf(e, CORE_ERANGE,
+		                   "servo: spin margin %lld ns out of range [0, %lld] at %g Hz (at "
+		                   "most %.0f%% of the period: the thread must sleep the rest)",
+		                   def->spin_ns, spin_max, def->rate_hz,
+		                   100.0 * HAP_SPIN_MAX_FRACTION);
 	s->def = *def;
 	s->dt_s = 1.0 / def->rate_hz;
 	s->period_ns = (long long)llround(1e9 / def->rate_hz);
+	s->spin_ns = spin;
 	hap_safety_def sd = def->safety;
 	const hap_rig_params *rig = &def->dev->rig;
 	if (rig->max_torque_nm > 0.0 && sd.max_torque_nm > rig->max_torque_nm)
@@ -82,8 +102,10 @@ int hap_servo_init(hap_servo *s, const hap_servo_def *def, core_err *e)
 			                   def->ring_capacity);
 	}
 	s->stats.rate_hz = def->rate_hz;
+	s->stats.spin_ns = spin;
 	hap_hist_reset(&s->stats.latency);
 	hap_hist_reset(&s->stats.compute);
+	hap_hist_reset(&s->stats.timer_late);
 	s->last.angle_rad = 0.0;
 	s->last.vel_rad_s = 0.0;
 	s->last.torque_nm = NAN;
@@ -256,40 +278,54 @@ static void prefault_stack(void)
 		buf[i] = 0;
 }
 
-static void ts_add_ns(struct timespec *t, long long ns)
+static long long thread_cpu_ns(void)
 {
-	long long v = (long long)t->tv_nsec + ns;
-	t->tv_sec += (time_t)(v / 1000000000LL);
-	t->tv_nsec = (long)(v % 1000000000LL);
+	struct timespec ts;
+	if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+		return 0;
+	return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
 }
 
-static long long ts_ns(const struct timespec *t)
+/* Deadlines after `deadline` that `t` is past (t > deadline + k·period). */
+static int deadlines_past(long long t, long long deadline, long long period)
 {
-	return (long long)t->tv_sec * 1000000000LL + t->tv_nsec;
+	if (t <= deadline + period)
+		return 0;
+	long long k = (t - deadline - 1) / period;
+	return (int)(k > 1000000 ? 1000000 : k);
 }
 
 static void *servo_thread(void *arg)
 {
 	hap_servo *s = arg;
 	prefault_stack();
-	struct timespec next;
-	clock_gettime(CLOCK_MONOTONIC, &next);
-	s->t0_ns = ts_ns(&next);
+	const hap_clock *clk = hap_clock_monotonic();
+	const long long p = s->period_ns;
+	long long cpu0 = thread_cpu_ns();
+	long long next = clk->now_ns(clk->ctx);
+	s->t0_ns = next;
+	int missed = 0; /* found at the end of the previous period */
 	while (!atomic_load_explicit(&s->stop_req, memory_order_acquire)) {
-		ts_add_ns(&next, s->period_ns);
-		while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
-		}
-		long long now = mono_ns();
-		long long late = now - ts_ns(&next);
-		int missed = 0;
-		if (late >= s->period_ns) {
-			/* woke after the next deadline: skip to the one still ahead */
-			long long k = late / s->period_ns;
-			missed = (int)(k > 1000000 ? 1000000 : k);
-			ts_add_ns(&next, k * s->period_ns);
-		}
-		hap_servo_step(s, ts_ns(&next) - s->t0_ns, (double)late * 1e-9, missed);
+		next += p;
+		hap_wait_result w;
+		long long now = hap_wait_until(clk, next, s->spin_ns, &w);
+		long long late = now - next;
+		hap_hist_add(&s->stats.timer_late,
+		             (double)(w.woke_ns - (next - s->spin_ns)) * 1e-9);
+		if (s->spin_ns > 0 && w.spins == 0)
+			s->stats.spin_overshot++;
+		/* woke after the next deadline: the skipped ones are missed, this
+		 * period runs for the last of them */
+		int skipped = late >= p ? deadlines_past(now + 1, next, p) : 0;
+		next += (long long)skipped * p;
+		hap_servo_step(s, next - s->t0_ns, (double)late * 1e-9, missed + skipped);
+		/* the work finished after the next deadline: those are missed too */
+		missed = deadlines_past(clk->now_ns(clk->ctx), next, p);
+		next += (long long)missed * p;
 	}
+	s->stats.misses += (uint64_t)missed;
+	s->stats.cpu_s = (double)(thread_cpu_ns() - cpu0) * 1e-9;
+	s->stats.wall_s = (double)(clk->now_ns(clk->ctx) - s->t0_ns) * 1e-9;
 	zero_and_disable(s);
 	return NULL;
 }
@@ -314,43 +350,10 @@ int hap_servo_start(hap_servo *s, core_err *e)
 			         strerror(errno));
 	}
 	atomic_store(&s->stop_req, 0);
-	pthread_attr_t attr;
-	pthread_attr_init(&attr);
-	s->rt_ok = 0;
-	int rc = -1;
-	if (s->def.rt_priority > 0) {
-		struct sched_param sp;
-		memset(&sp, 0, sizeof sp);
-		int maxp = sched_get_priority_max(SCHED_FIFO);
-		sp.sched_priority = s->def.rt_priority > maxp ? maxp : s->def.rt_priority;
-		pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
-		pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
-		pthread_attr_setschedparam(&attr, &sp);
-		rc = pthread_create(&s->thread, &attr, servo_thread, s);
-		if (rc == 0) {
-			s->rt_ok = 1;
-		} else {
-			size_t n = strlen(s->rt_msg);
-			snprintf(s->rt_msg + n, sizeof s->rt_msg - n,
-			         "SCHED_FIFO priority %d not permitted (%s): running under normal "
-			         "scheduling, expect larger latencies (run as root, or grant "
-			         "CAP_SYS_NICE or an rtprio limit)",
-			         sp.sched_priority, strerror(rc));
-		}
-	}
-	pthread_attr_destroy(&attr);
-	if (!s->rt_ok) {
-		rc = pthread_create(&s->thread, NULL, servo_thread, s);
-		if (rc != 0)
-			return core_errorf(e, CORE_EINVAL, "servo: cannot create thread: %s",
-			                   strerror(rc));
-	}
-	if (s->def.cpu >= 0) {
-		cpu_set_t set;
-		CPU_ZERO(&set);
-		CPU_SET(s->def.cpu, &set);
-		pthread_setaffinity_np(s->thread, sizeof set, &set);
-	}
+	int rc = hap_rt_thread_start(&s->thread, servo_thread, s, s->def.rt_priority, s->def.cpu,
+	                             &s->rt_ok, s->rt_msg, sizeof s->rt_msg);
+	if (rc != 0)
+		return core_errorf(e, CORE_EINVAL, "servo: cannot create thread: %s", strerror(rc));
 	s->running = 1;
 	return 0;
 }

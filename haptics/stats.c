@@ -110,5 +110,60 @@ void hap_stats_print(FILE *f, const hap_servo_stats *const *stats, int n, const 
 	fprintf(f, "\n%-26s", "deadline misses");
 	for (int i = 0; i < n; i++)
 		fprintf(f, " %14llu", (unsigned long long)stats[i]->misses);
+	/* the wait (wait.c) */
+	fprintf(f, "\n%-26s", "spin margin [us]");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14.1f", (double)stats[i]->spin_ns * 1e-3);
+	static const char *const trows[] = {"Median", "p99.9", "Maximum"};
+	for (int r = 0; r < 3; r++) {
+		char name[40];
+		snprintf(name, sizeof name, "timer late %s [ms]", trows[r]);
+		fprintf(f, "\n%-26s", name);
+		for (int i = 0; i < n; i++) {
+			const hap_hist *h = &stats[i]->timer_late;
+			double v = h->n == 0 ? NAN
+			           : r == 0  ? hap_hist_quantile(h, 0.5)
+			           : r == 1  ? hap_hist_quantile(h, 0.999)
+			                     : h->max_s;
+			fprintf(f, " %14.4f", v * 1e3);
+		}
+	}
+	fprintf(f, "\n%-26s", "sleep past deadline");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14llu", (unsigned long long)stats[i]->spin_overshot);
+	fprintf(f, "\n%-26s", "thread CPU");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %13.1f%%",
+		        stats[i]->wall_s > 0.0 ? 100.0 * stats[i]->cpu_s / stats[i]->wall_s : NAN);
+	fprintf(f, "\n");
+}
+
+void hap_baseline_print(FILE *f, const hap_gaps *const *gaps, const hap_servo_stats *const *stats,
+                        int n)
+{
+	/* the machine's own stalls on the servo's CPU (baseline.c) */
+	fprintf(f, "%-26s", "baseline read [s]");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14.1f", (double)gaps[i]->span_ns * 1e-9);
+	fprintf(f, "\n%-26s", "baseline max gap [ms]");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14.4f", (double)gaps[i]->max_gap_ns * 1e-6);
+	fprintf(f, "\n%-26s", "baseline gaps > period");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14llu", (unsigned long long)gaps[i]->over_period);
+	fprintf(f, "\n%-26s", "baseline gaps > 1 ms");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14llu", (unsigned long long)gaps[i]->over_1ms);
+	fprintf(f, "\n%-26s", "baseline forced misses");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " %14llu", (unsigned long long)gaps[i]->forced_misses);
+	/* per the loop's own run time, so runs of unequal length compare */
+	fprintf(f, "\n%-26s", "forced misses per run");
+	for (int i = 0; i < n; i++) {
+		double run_s = stats[i]->wall_s;
+		double span_s = (double)gaps[i]->span_ns * 1e-9;
+		fprintf(f, " %14.1f",
+		        span_s > 0.0 ? (double)gaps[i]->forced_misses * run_s / span_s : NAN);
+	}
 	fprintf(f, "\n");
 }
