@@ -69,7 +69,7 @@ static int run_baseline(const hap_baseline_def *bd, hap_gaps *g, double rate_hz,
 	core_err e;
 	char msg[160];
 	int ok = 0;
-	fprintf(stderr, "steerlab timing: %.0f Hz: machine baseline %s the loop, %.0f s ...\n",
+	fprintf(stderr, "steerlab timing: %.0f Hz: machine baseline %s the loop, %g s ...\n",
 	        rate_hz, when, bd->duration_s);
 	hap_gaps *gl[1] = {g};
 	if (hap_baseline_run(bd, gl, 1, &ok, msg, sizeof msg, &e) != 0) {
@@ -318,7 +318,7 @@ int cmd_timing_run(int argc, char **argv)
 	char where[32] = "";
 	if (cpu >= 0)
 		snprintf(where, sizeof where, ", CPU %d", cpu);
-	printf("servo loop, simulated rig (seed 000 Table 1), %s; %.0f s per rate, %s%s\n",
+	printf("servo loop, simulated rig (seed 000 Table 1), %s; %g s per rate, %s%s\n",
 	       strcmp(model_s, "none") ? "model as listed above" : what, duration,
 	       !fifo   ? "normal scheduling (--sched other)"
 	       : rt_ok ? "SCHED_FIFO 80"

@@ -501,6 +501,13 @@ void hap_servo_fini(hap_servo *s);
  * timer saw. Runs every check; returns the commanded torque. */
 double hap_servo_step(hap_servo *s, long long now_ns, double latency_s, int missed);
 
+/* The servo thread's loop, in the calling thread: waits for each deadline
+ * on clk (hap_wait_until with the spin margin), runs hap_servo_step and
+ * keeps the books (latency, misses, timer lateness, CPU), for n_periods
+ * periods (-1: until hap_servo_stop's request). The thread runs it on
+ * hap_clock_monotonic(); tests run it on a fake clock. */
+void hap_servo_run(hap_servo *s, const hap_clock *clk, long long n_periods);
+
 /* From any thread, async-signal-safe: torque to zero within one period and
  * the drive disabled (HAP_FAULT_ESTOP latched). */
 void hap_servo_estop(hap_servo *s);

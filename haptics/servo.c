@@ -295,17 +295,16 @@ static int deadlines_past(long long t, long long deadline, long long period)
 	return (int)(k > 1000000 ? 1000000 : k);
 }
 
-static void *servo_thread(void *arg)
+void hap_servo_run(hap_servo *s, const hap_clock *clk, long long n_periods)
 {
-	hap_servo *s = arg;
-	prefault_stack();
-	const hap_clock *clk = hap_clock_monotonic();
 	const long long p = s->period_ns;
 	long long cpu0 = thread_cpu_ns();
 	long long next = clk->now_ns(clk->ctx);
 	s->t0_ns = next;
 	int missed = 0; /* found at the end of the previous period */
-	while (!atomic_load_explicit(&s->stop_req, memory_order_acquire)) {
+	for (long long n = 0; n != n_periods; n++) {
+		if (atomic_load_explicit(&s->stop_req, memory_order_acquire))
+			break;
 		next += p;
 		hap_wait_result w;
 		long long now = hap_wait_until(clk, next, s->spin_ns, &w);
@@ -324,8 +323,15 @@ static void *servo_thread(void *arg)
 		next += (long long)missed * p;
 	}
 	s->stats.misses += (uint64_t)missed;
-	s->stats.cpu_s = (double)(thread_cpu_ns() - cpu0) * 1e-9;
-	s->stats.wall_s = (double)(clk->now_ns(clk->ctx) - s->t0_ns) * 1e-9;
+	s->stats.cpu_s += (double)(thread_cpu_ns() - cpu0) * 1e-9;
+	s->stats.wall_s += (double)(clk->now_ns(clk->ctx) - s->t0_ns) * 1e-9;
+}
+
+static void *servo_thread(void *arg)
+{
+	hap_servo *s = arg;
+	prefault_stack();
+	hap_servo_run(s, hap_clock_monotonic(), -1);
 	zero_and_disable(s);
 	return NULL;
 }

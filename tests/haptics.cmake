@@ -11,6 +11,7 @@ set(HAPTICS_CASES
 	sim_encoder_quantum sim_inertia_analytic sim_friction_breakaway sim_motor_limits
 	comp_reduces_torque_error comp_neutral_is_absent
 	fault_texts candump_lines stats_quantiles
+	wait_hybrid_spin_phase wait_spin_flag servo_loop_books_fake_clock baseline_gap_counting
 	evdev_uinput_wheel evdev_bad_device
 )
 # `drive` over evdev in-process (cmd_drive.c linked into the test) needs the

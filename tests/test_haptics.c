@@ -1032,6 +1032,348 @@ static int stats_quantiles(void)
 }
 
 /* ---------------------------------------------------------------------- */
+/* the wait (hybrid sleep + spin) and the loop's books, on a fake clock    */
+
+/* Every reading advances the clock by read_step_ns; a sleep wakes
+ * late_ns[i] after its target (the i-th sleep; the last entry repeats),
+ * or early_ns before it on the first sleep (a signal). The readings are
+ * logged with the number of sleeps before them. */
+#define FAKE_LOG 4096
+typedef struct fake_clock {
+	long long t_ns, read_step_ns, early_ns;
+	const long long *late_ns;
+	int n_late;
+	int n_sleeps;
+	long long sleep_target_ns[64];
+	int n_reads;
+	long long read_ns[FAKE_LOG];
+	int read_after_sleeps[FAKE_LOG];
+	const long long *compute_seq_ns; /* the model's work per period: it advances the clock */
+	int n_compute;
+} fake_clock;
+
+static long long fake_now(void *ctx)
+{
+	fake_clock *c = ctx;
+	long long t = c->t_ns;
+	if (c->n_reads < FAKE_LOG) {
+		c->read_ns[c->n_reads] = t;
+		c->read_after_sleeps[c->n_reads] = c->n_sleeps;
+	}
+	c->n_reads++;
+	c->t_ns += c->read_step_ns;
+	return t;
+}
+
+static void fake_sleep_until(void *ctx, long long t_ns)
+{
+	fake_clock *c = ctx;
+	if (c->n_sleeps < 64)
+		c->sleep_target_ns[c->n_sleeps] = t_ns;
+	int i = c->n_sleeps++;
+	if (i == 0 && c->early_ns > 0) {
+		c->t_ns = t_ns - c->early_ns;
+		return;
+	}
+	long long late = c->n_late == 0 ? 0 : c->late_ns[i < c->n_late ? i : c->n_late - 1];
+	if (t_ns + late > c->t_ns)
+		c->t_ns = t_ns + late;
+}
+
+static hap_clock fake_clock_of(fake_clock *c)
+{
+	hap_clock k = {fake_now, fake_sleep_until, c};
+	return k;
+}
+
+static int wait_hybrid_spin_phase(void)
+{
+	static fake_clock c;
+	const long long deadline = 10000000, spin = 100000, late = 30000;
+	/* sleep only: one sleep to the deadline itself, no spinning */
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.late_ns = &late;
+	c.n_late = 1;
+	hap_clock k = fake_clock_of(&c);
+	hap_wait_result r;
+	long long end = hap_wait_until(&k, deadline, 0, &r);
+	ENSURE(c.n_sleeps == 1 && c.sleep_target_ns[0] == deadline);
+	ENSURE(r.spins == 0 && end == deadline + late && r.woke_ns == end);
+	/* hybrid: sleep to deadline - spin, then read the clock to the deadline */
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.late_ns = &late;
+	c.n_late = 1;
+	end = hap_wait_until(&k, deadline, spin, &r);
+	ENSURE(c.n_sleeps == 1 && c.sleep_target_ns[0] == deadline - spin);
+	ENSURE(r.woke_ns == deadline - spin + late);
+	/* every reading after the sleep (the spin phase) is at or after the target */
+	int spin_reads = 0;
+	for (int i = 0; i < c.n_reads; i++)
+		if (c.read_after_sleeps[i] == 1) {
+			ENSURE(c.read_ns[i] >= deadline - spin);
+			spin_reads++;
+		}
+	/* exits at the first reading at or after the deadline */
+	ENSURE(end >= deadline && end < deadline + c.read_step_ns);
+	ENSURE(r.end_ns == end);
+	ENSURE(r.spins == (spin - late) / c.read_step_ns);
+	ENSURE(spin_reads == r.spins + 1); /* + the reading on waking */
+	/* a sleep that returns early (a signal) sleeps again: no early spin */
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.early_ns = 50000;
+	c.late_ns = &late;
+	c.n_late = 1;
+	end = hap_wait_until(&k, deadline, spin, &r);
+	ENSURE(c.n_sleeps == 2);
+	ENSURE(c.sleep_target_ns[0] == deadline - spin && c.sleep_target_ns[1] == deadline - spin);
+	int between = 0;
+	for (int i = 0; i < c.n_reads; i++) {
+		if (c.read_after_sleeps[i] ==
+		    1) /* the one look at the clock after the early return */
+			between++;
+		if (c.read_after_sleeps[i] == 2)
+			ENSURE(c.read_ns[i] >= deadline - spin);
+	}
+	ENSURE(between == 1);
+	ENSURE(r.woke_ns >= deadline - spin && end >= deadline);
+	/* a sleep that overshoots the deadline spins not at all */
+	const long long late_big = 150000;
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.late_ns = &late_big;
+	c.n_late = 1;
+	end = hap_wait_until(&k, deadline, spin, &r);
+	ENSURE(r.spins == 0 && end == deadline - spin + late_big && r.woke_ns == end);
+	/* already inside the margin (a long previous period): no sleep, spin the rest */
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.t_ns = deadline - 40000;
+	end = hap_wait_until(&k, deadline, spin, &r);
+	ENSURE(c.n_sleeps == 0 && r.spins == 40 && end == deadline);
+	/* already past the deadline: returns at once */
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 1000;
+	c.t_ns = deadline + 5000;
+	end = hap_wait_until(&k, deadline, spin, &r);
+	ENSURE(c.n_sleeps == 0 && r.spins == 0 && end == deadline + 5000);
+	return 0;
+}
+
+/* The model's work advances the fake clock: compute_seq_ns[period]. */
+static int model_fake_work(void *ctx, const hap_wheel_state *w, double dt_s, double *torque_nm)
+{
+	(void)w;
+	(void)dt_s;
+	fake_clock *c = ctx;
+	/* the period is the number of sleeps so far (one per period here) */
+	int i = c->n_sleeps - 1;
+	c->t_ns += i >= 0 && i < c->n_compute ? c->compute_seq_ns[i] : 0;
+	*torque_nm = 0.0;
+	return 0;
+}
+
+static int servo_run_books(fake_clock *c, long long spin_ns, long long n)
+{
+	core_err e;
+	hap_sim_def simd = hap_sim_default_def();
+	simd.rate_hz = 4000.0;
+	if (hap_sim_open(&g_dev, &simd, &e) != 0)
+		return 1;
+	hap_servo_def sd = hap_servo_default_def();
+	sd.dev = &g_dev;
+	sd.rate_hz = 4000.0;
+	sd.model = model_fake_work;
+	sd.model_ctx = c;
+	sd.safety = quick_safety();
+	sd.safety.overrun_limit = 1e9; /* books, not the fault */
+	sd.compensate = 0;
+	sd.rt_priority = 0;
+	sd.spin_ns = spin_ns;
+	if (hap_servo_init(&g_servo, &sd, &e) != 0) {
+		printf("servo init: %s\n", e.msg);
+		return 1;
+	}
+	hap_clock k = fake_clock_of(c);
+	hap_servo_run(&g_servo, &k, n);
+	return 0;
+}
+
+static int servo_loop_books_fake_clock(void)
+{
+	/* 4 kHz: period 250 us. Sleep only. Per period: how late the timer
+	 * wakes, and the work. */
+	static fake_clock c;
+	static const long long late[] = {10000,  10000, 300000,  10000,
+	                                 200000, 10000, 1000000, 10000};
+	static const long long work[] = {1000, 1000, 1000, 1000, 60000, 1000, 1000, 1000};
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 100;
+	c.late_ns = late;
+	c.n_late = 8;
+	c.compute_seq_ns = work;
+	c.n_compute = 8;
+	if (servo_run_books(&c, 0, 8))
+		return 1;
+	hap_servo_stats *st = &g_servo.stats;
+	ENSURE(st->periods == 8);
+	/* 300 us late: woke after the next deadline, 1 miss; 200 us late + 60
+	 * us of work: ended after the next deadline, 1 miss; 1 ms late: the
+	 * 4 deadlines it passed */
+	ENSURE(st->misses == 6);
+	ENSURE(st->latency.n == 8);
+	/* latency = end of the wait - deadline (the readings add 100 ns each) */
+	ENSURE(st->latency.max_s >= 1e-3 && st->latency.max_s < 1e-3 + 1e-6);
+	ENSURE(st->latency.min_s >= 10e-6 && st->latency.min_s < 10e-6 + 1e-6);
+	ENSURE(st->spin_ns == 0 && st->spin_overshot == 0);
+	ENSURE_NEAR(st->timer_late.max_s, st->latency.max_s, 1e-12);
+	teardown();
+
+	/* the hybrid wait, 100 us margin: a timer up to 100 us late still
+	 * starts the period on the deadline; 150 us late wakes past it */
+	static const long long late2[] = {30000, 80000, 150000, 30000};
+	memset(&c, 0, sizeof c);
+	c.read_step_ns = 100;
+	c.late_ns = late2;
+	c.n_late = 4;
+	if (servo_run_books(&c, 100000, 4))
+		return 1;
+	st = &g_servo.stats;
+	ENSURE(st->periods == 4 && st->misses == 0);
+	ENSURE(st->spin_ns == 100000 && st->spin_overshot == 1);
+	ENSURE(st->latency.max_s >= 50e-6 && st->latency.max_s < 51e-6); /* 150 - 100 */
+	ENSURE(st->latency.min_s >= 0.0 && st->latency.min_s < 0.2e-6);
+	ENSURE(st->timer_late.max_s >= 150e-6 && st->timer_late.max_s < 151e-6);
+	teardown();
+	return 0;
+}
+
+static int wait_spin_flag(void)
+{
+	core_err e;
+	long long ns = -7;
+	ENSURE(hap_spin_parse("--spin-us", "100", 4000.0, &ns, &e) == 0 && ns == 100000);
+	ENSURE(hap_spin_parse("--spin-us", "0", 4000.0, &ns, &e) == 0 && ns == 0);
+	ENSURE(hap_spin_parse("--spin-us", "12.5", 1000.0, &ns, &e) == 0 && ns == 12500);
+	ENSURE(hap_spin_parse("--spin-us", "auto", 1000.0, &ns, &e) == 0 &&
+	       ns == hap_spin_default_ns(1000.0));
+	ENSURE(hap_spin_parse("--spin-us", "auto", 4000.0, &ns, &e) == 0 &&
+	       ns == hap_spin_default_ns(4000.0));
+	/* the default: sleep only below HAP_SPIN_DEFAULT_FROM_HZ, a share of the period above */
+	ENSURE(hap_spin_default_ns(HAP_SPIN_DEFAULT_FROM_HZ * 0.5) == 0);
+	ENSURE(hap_spin_default_ns(4000.0) == llround(HAP_SPIN_DEFAULT_FRACTION * 250000.0));
+	ENSURE(hap_spin_default_ns(4000.0) <= hap_spin_max_ns(4000.0));
+	ENSURE(hap_spin_parse("--spin-us", "abc", 4000.0, &ns, &e) == CORE_EINVAL);
+	ENSURE(strstr(e.msg, "--spin-us 'abc': expected microseconds") != NULL);
+	ENSURE(hap_spin_parse("--spin-us", "-5", 4000.0, &ns, &e) == CORE_EINVAL);
+	ENSURE(strstr(e.msg, "--spin-us '-5'") != NULL);
+	ENSURE(hap_spin_parse("--spin-us", "nan", 4000.0, &ns, &e) == CORE_EINVAL);
+	ENSURE(hap_spin_parse("--spin-us", "", 4000.0, &ns, &e) == CORE_EINVAL);
+	/* never the whole period: at 4 kHz at most HAP_SPIN_MAX_FRACTION of 250 us */
+	ENSURE(hap_spin_parse("--spin-us", "250", 4000.0, &ns, &e) == CORE_ERANGE);
+	ENSURE(strstr(e.msg, "--spin-us '250': more than") != NULL);
+	ENSURE(strstr(e.msg, "250.0 us period at 4000 Hz") != NULL);
+	ENSURE(hap_spin_max_ns(4000.0) < 250000);
+	/* the servo refuses the same */
+	hap_servo s;
+	hap_sim_def simd = hap_sim_default_def();
+	ENSURE(hap_sim_open(&g_dev, &simd, &e) == 0);
+	const_model m = {0, 0};
+	hap_servo_def sd = hap_servo_default_def();
+	sd.dev = &g_dev;
+	sd.model = model_const;
+	sd.model_ctx = &m;
+	sd.rate_hz = 4000.0;
+	sd.spin_ns = 250000;
+	ENSURE(hap_servo_init(&s, &sd, &e) == CORE_ERANGE);
+	ENSURE(strstr(e.msg, "spin margin 250000 ns out of range") != NULL);
+	sd.spin_ns = -5;
+	ENSURE(hap_servo_init(&s, &sd, &e) == CORE_ERANGE);
+	sd.spin_ns = HAP_SPIN_AUTO;
+	ENSURE(hap_servo_init(&s, &sd, &e) == 0 && s.spin_ns == hap_spin_default_ns(4000.0));
+	hap_device_close(&g_dev);
+	return 0;
+}
+
+static int baseline_gap_counting(void)
+{
+	const long long p = 250000; /* 4 kHz */
+	static hap_gaps g;
+	hap_gaps_init(&g, p);
+	long long t = 1000000000LL;                /* the grid starts at the first reading */
+	for (int i = 0; i <= 1000; i++, t += 1000) /* 1 ms in 1 us steps: no gap */
+		hap_gaps_add(&g, t);
+	t -= 1000; /* the last reading, grid0 + 1 ms */
+	ENSURE(g.over_period == 0 && g.forced_misses == 0 && g.max_gap_ns == 1000);
+	/* a 600 us gap from grid0 + 1 ms: deadline grid0 + 1.25 ms is missed (the
+	 * loop runs again at 1.6 ms, past 1.5 ms); grid0 + 1.5 ms is not */
+	t += 600000;
+	hap_gaps_add(&g, t);
+	ENSURE(g.over_period == 1 && g.forced_misses == 1 && g.over_1ms == 0);
+	/* exactly one period: no gap longer than the period, no miss */
+	t += p;
+	hap_gaps_add(&g, t);
+	ENSURE(g.over_period == 1 && g.forced_misses == 1);
+	/* 2.5 ms from grid0 + 1.85 ms to 4.35 ms: deadlines 2.0 .. 4.0 ms, those
+	 * with d + 0.25 ms < 4.35 ms: 2.0, 2.25, ..., 4.0 minus 4.0 (4.25 < 4.35
+	 * counts: 4.0 is in) = 9 */
+	t += 2500000;
+	hap_gaps_add(&g, t);
+	ENSURE(g.over_period == 2 && g.over_1ms == 1 && g.forced_misses == 1 + 9);
+	ENSURE(g.max_gap_ns == 2500000);
+	/* a rest (break) is no gap, however long */
+	hap_gaps_break(&g);
+	t += 50000000;
+	hap_gaps_add(&g, t);
+	ENSURE(g.over_period == 2 && g.forced_misses == 10 && g.max_gap_ns == 2500000);
+	ENSURE(g.span_ns == 1000000 + 600000 + p + 2500000);
+	ENSURE(g.reads == 1001 + 4);
+
+	/* against the loop's own rule, by brute force on a random timeline:
+	 * deadline d is missed when the first reading at or after it is later
+	 * than d + period (the period's work, none here, ends after the next
+	 * deadline); deadlines in a rest are not counted */
+	static long long ts[20000];
+	static int brk[20000];
+	unsigned x = 12345u;
+	long long tt = 5000000;
+	for (int i = 0; i < 20000; i++) {
+		x = x * 1103515245u + 12345u;
+		unsigned r = (x >> 8) % 1000u;
+		long long dt = r < 950   ? 300 + r
+		               : r < 995 ? 20000 + 1000LL * (r - 950) * 9
+		                         : 400000 + 700000LL * (r - 995);
+		brk[i] = i > 0 && r == 999 && (x & 1u);
+		tt += dt;
+		ts[i] = tt;
+	}
+	hap_gaps_init(&g, p);
+	for (int i = 0; i < 20000; i++) {
+		if (brk[i])
+			hap_gaps_break(&g);
+		hap_gaps_add(&g, ts[i]);
+	}
+	uint64_t brute = 0, gaps_over = 0;
+	for (int i = 1; i < 20000; i++) {
+		if (brk[i])
+			continue;
+		if (ts[i] - ts[i - 1] > p)
+			gaps_over++;
+		for (long long k = (ts[i - 1] - ts[0]) / p + 1; ts[0] + k * p <= ts[i]; k++) {
+			long long d = ts[0] + k * p;
+			if (d > ts[i - 1] && ts[i] > d + p)
+				brute++;
+		}
+	}
+	ENSURE(brute > 100); /* the timeline has gaps that cost deadlines */
+	ENSURE(g.forced_misses == brute);
+	ENSURE(g.over_period == gaps_over);
+	return 0;
+}
+
+/* ---------------------------------------------------------------------- */
 /* evdev against a uinput force-feedback wheel                             */
 
 typedef struct fake_wheel {
@@ -1832,6 +2174,13 @@ static int drive_bad_flags(void)
 	        {"timing --rates 1000,x", "--rates '1000,x'"},
 	        {"timing --rig evdev:/dev/input/event0", "only the simulated rig is timed"},
 	        {"timing --duration 0", "--duration '0'"},
+	        {"drive --spin-us abc", "--spin-us 'abc': expected microseconds"},
+	        {"drive --rate 4000 --spin-us 250", "--spin-us '250': more than"},
+	        {"drive --spin-us", "--spin-us needs a value"},
+	        {"timing --spin-us -1", "--spin-us '-1': expected microseconds"},
+	        {"timing --rates 1000,4000 --spin-us 300",
+	         "--spin-us '300': more than 225.0 us, 90% of the 250.0 us period at 4000 Hz"},
+	        {"timing --sched rr", "--sched 'rr': expected fifo or other"},
 	};
 	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
 		int st = run_cli(bad[i].args, cli_out, sizeof cli_out);
@@ -1869,6 +2218,29 @@ static int timing_table(void)
 	                      "deadline misses"};
 	for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++)
 		ENSURE(strstr(cli_out, rows[i]) != NULL);
+	/* the hybrid wait's rows and the machine baseline under the table */
+	st = run_cli("timing --rates 2000 --duration 0.2 --model none --spin-us 100 --sched other "
+	             "--baseline",
+	             cli_out, sizeof cli_out);
+	printf("%s", cli_out);
+	ENSURE(st == 0 || st == 1);
+	const char *rows2[] = {"normal scheduling (--sched other)",
+	                       "spin margin [us]",
+	                       "timer late p99.9 [ms]",
+	                       "thread CPU",
+	                       "baseline read [s]",
+	                       "baseline max gap [ms]",
+	                       "baseline gaps > period",
+	                       "baseline forced misses",
+	                       "forced misses per run"};
+	for (size_t i = 0; i < sizeof rows2 / sizeof rows2[0]; i++)
+		ENSURE(strstr(cli_out, rows2[i]) != NULL);
+	double spin_us = 0.0, read_s = 0.0;
+	ENSURE(sscanf(strstr(cli_out, "spin margin [us]") + 16, "%lf", &spin_us) == 1);
+	ENSURE(spin_us == 100.0);
+	/* the baseline covers the run's duration: 0.1 s before and 0.1 s after */
+	ENSURE(sscanf(strstr(cli_out, "baseline read [s]") + 17, "%lf", &read_s) == 1);
+	ENSURE_NEAR(read_s, 0.2, 0.05);
 	return 0;
 }
 #endif
@@ -2001,6 +2373,10 @@ static const test_case cases[] = {
         {"fault_texts", fault_texts},
         {"candump_lines", candump_lines},
         {"stats_quantiles", stats_quantiles},
+        {"wait_hybrid_spin_phase", wait_hybrid_spin_phase},
+        {"wait_spin_flag", wait_spin_flag},
+        {"servo_loop_books_fake_clock", servo_loop_books_fake_clock},
+        {"baseline_gap_counting", baseline_gap_counting},
         {"evdev_uinput_wheel", evdev_uinput_wheel},
         {"evdev_bad_device", evdev_bad_device},
 #ifdef HAPTICS_WITH_DRIVE
