@@ -38,6 +38,7 @@ static void usage(FILE *f)
 	        "it, default ev), bench (the steering bench model, not the vehicle), none (the\n"
 	        "rig, compensation and safety only). --cpu pins the servo thread.\n"
 	        "  --spin-us N|auto  hybrid wait: sleep to N us before each deadline, then spin\n"
+	        "                    (one value, or one per rate: --spin-us 0,100,100)\n"
 	        "                    on the clock to it; 0 = sleep only; at most %.0f%% of the\n"
 	        "                    period; auto (default) = 0 below %.0f Hz, %.0f%% of the\n"
 	        "                    period from there\n"
@@ -203,9 +204,38 @@ int cmd_timing_run(int argc, char **argv)
 		fprintf(stderr, "steerlab timing: --rates: no rate given\n");
 		return CLI_USAGE;
 	}
+	/* --spin-us: one value for every rate, or one per rate */
 	long long spin_ns[MAX_RATES];
+	char spin_item[MAX_RATES][32];
+	int n_spin = 0;
+	for (const char *q = spin_s;; n_spin++) {
+		const char *c = strchr(q, ',');
+		size_t len = c ? (size_t)(c - q) : strlen(q);
+		if (n_spin == MAX_RATES || len >= sizeof spin_item[0]) {
+			fprintf(stderr,
+			        "steerlab timing: --spin-us '%s': expected one value or one "
+			        "per rate\n",
+			        spin_s);
+			return CLI_USAGE;
+		}
+		memcpy(spin_item[n_spin], q, len);
+		spin_item[n_spin][len] = '\0';
+		if (!c) {
+			n_spin++;
+			break;
+		}
+		q = c + 1;
+	}
+	if (n_spin != 1 && n_spin != n_rates) {
+		fprintf(stderr,
+		        "steerlab timing: --spin-us '%s': %d values for %d rates (give one, or one "
+		        "per rate)\n",
+		        spin_s, n_spin, n_rates);
+		return CLI_USAGE;
+	}
 	for (int k = 0; k < n_rates; k++)
-		if (hap_spin_parse("--spin-us", spin_s, rates[k], &spin_ns[k], &e) != 0) {
+		if (hap_spin_parse("--spin-us", spin_item[n_spin == 1 ? 0 : k], rates[k],
+		                   &spin_ns[k], &e) != 0) {
 			fprintf(stderr, "steerlab timing: %s\n", e.msg);
 			return CLI_USAGE;
 		}

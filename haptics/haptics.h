@@ -345,13 +345,16 @@ long long hap_wait_until(const hap_clock *c, long long deadline_ns, long long sp
                          hap_wait_result *r);
 
 /* The spin margin never exceeds this fraction of the period: the thread
- * sleeps at least the rest, far below the kernel's RT throttling budget
- * (sched_rt_runtime_us, 95 % by default) under SCHED_FIFO. */
-#define HAP_SPIN_MAX_FRACTION 0.9
+ * sleeps at least the rest of every period, so its CPU share (spin +
+ * compute) stays below the kernel's RT throttling budget under SCHED_FIFO
+ * (sched_rt_runtime_us: 95 % of each second by default) and the other work
+ * on its CPU keeps a slice of every period. */
+#define HAP_SPIN_MAX_FRACTION 0.8
 /* The default (HAP_SPIN_AUTO): spin this fraction of the period at this
- * rate and above, sleep only below (measured, docs/BENCHMARKS.md). */
+ * rate and above, sleep only below (measured on the development VM,
+ * docs/BENCHMARKS.md ## haptics; docs/rig.md "Real time"). */
 #define HAP_SPIN_DEFAULT_FROM_HZ  2000.0
-#define HAP_SPIN_DEFAULT_FRACTION 0.4
+#define HAP_SPIN_DEFAULT_FRACTION 0.7
 #define HAP_SPIN_AUTO             (-1LL)
 
 long long hap_spin_default_ns(double rate_hz);

@@ -2179,8 +2179,12 @@ static int drive_bad_flags(void)
 	        {"drive --spin-us", "--spin-us needs a value"},
 	        {"timing --spin-us -1", "--spin-us '-1': expected microseconds"},
 	        {"timing --rates 1000,4000 --spin-us 300",
-	         "--spin-us '300': more than 225.0 us, 90% of the 250.0 us period at 4000 Hz"},
+	         "--spin-us '300': more than 200.0 us, 80% of the 250.0 us period at 4000 Hz"},
 	        {"timing --sched rr", "--sched 'rr': expected fifo or other"},
+	        {"timing --rates 1000,2000 --spin-us 0,1,2",
+	         "--spin-us '0,1,2': 3 values for 2 rates"},
+	        {"timing --rates 1000,4000 --spin-us 700,x",
+	         "--spin-us 'x': expected microseconds"},
 	};
 	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
 		int st = run_cli(bad[i].args, cli_out, sizeof cli_out);
