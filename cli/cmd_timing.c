@@ -9,7 +9,7 @@
  *                   [--cpu N] [--spin-us N|auto] [--sched fifo|other] [--baseline]
  *
  * --baseline runs the machine's own stall count (haptics/baseline.c) on the
- * servo's CPU under its policy, half the duration before and half after
+ * servo's CPU under SCHED_FIFO, half the duration before and half after
  * each rate's loop, and prints it under the table: the misses an ideal
  * loop would have suffered on this machine in the same run.
  */
@@ -45,9 +45,10 @@ static void usage(FILE *f)
 	        "  --sched P         fifo (default: SCHED_FIFO 80 where permitted) or other\n"
 	        "                    (normal scheduling)\n"
 	        "  --baseline        also count the machine's own stalls: a bare clock-reading\n"
-	        "                    loop on the same CPU and policy, half the duration before\n"
-	        "                    and half after each rate (under SCHED_FIFO in 0.2 s bursts\n"
-	        "                    with 0.05 s rests, below the RT throttling budget)\n"
+	        "                    loop on the same CPU, half the duration before and half\n"
+	        "                    after each rate, under SCHED_FIFO (whatever --sched) in\n"
+	        "                    0.2 s bursts with 0.05 s rests, below the RT throttling\n"
+	        "                    budget\n"
 	        "Exit 1 when a run missed a deadline.\n",
 	        100.0 * HAP_SPIN_MAX_FRACTION, HAP_SPIN_DEFAULT_FROM_HZ,
 	        100.0 * HAP_SPIN_DEFAULT_FRACTION);
@@ -79,7 +80,7 @@ static int run_baseline(const hap_baseline_def *bd, hap_gaps *g, double rate_hz,
 	}
 	if (msg[0])
 		fprintf(stderr, "steerlab timing: baseline: %s\n", msg);
-	*fifo_ok &= ok || bd->rt_priority == 0;
+	*fifo_ok &= ok;
 	return 0;
 }
 
@@ -244,7 +245,10 @@ int cmd_timing_run(int argc, char **argv)
 	static hap_gaps gaps[MAX_RATES];
 	hap_baseline_def bd = hap_baseline_default_def();
 	bd.duration_s = duration * 0.5;
-	bd.rt_priority = fifo ? hap_servo_default_def().rt_priority : 0;
+	/* SCHED_FIFO whatever --sched says: under normal scheduling a busy loop
+	 * shares its CPU with every other task, which is the policy's cost and
+	 * not the machine's (measured: 336 ms gaps under a load of 4) */
+	bd.rt_priority = hap_servo_default_def().rt_priority;
 	bd.cpu = cpu;
 	int base_fifo = 1;
 	char labels_buf[MAX_RATES][32];
@@ -359,9 +363,8 @@ int cmd_timing_run(int argc, char **argv)
 		printf("baseline: a bare CLOCK_MONOTONIC loop on the same CPU, %s, %.3g s before "
 		       "and %.3g s after each rate; forced misses = the deadlines an ideal loop "
 		       "(no work, no sleep) would have missed\n",
-		       !fifo       ? "normal scheduling"
-		       : base_fifo ? "SCHED_FIFO 80 in 0.2 s bursts"
-		                   : "normal scheduling (SCHED_FIFO not permitted)",
+		       base_fifo ? "SCHED_FIFO 80 in 0.2 s bursts (whatever --sched)"
+		                 : "normal scheduling (SCHED_FIFO not permitted)",
 		       bd.duration_s, bd.duration_s);
 		const hap_gaps *gp[MAX_RATES];
 		for (int k = 0; k < n_rates; k++)

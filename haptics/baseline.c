@@ -1,7 +1,11 @@
 /*
  * The machine's own stalls: a bare loop that reads CLOCK_MONOTONIC as fast
- * as it can, on the servo's CPU and under the servo's scheduling policy,
- * and counts the gaps between consecutive readings. A gap is time the
+ * as it can, on the servo's CPU, and counts the gaps between consecutive
+ * readings. `steerlab timing --baseline` runs it under SCHED_FIFO whatever
+ * the servo's policy: under normal scheduling a loop that never sleeps
+ * shares its CPU with every other runnable task (a sleeping servo thread
+ * does not: the scheduler favours it when it wakes), so its gaps would be
+ * the policy's cost, not the machine's. A gap is time the
  * thread did not run although it never slept: an interrupt, a kernel
  * thread, another task, or (in a virtual machine) the host taking the
  * virtual CPU away. No servo loop on the same machine can do better than

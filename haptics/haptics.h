@@ -391,15 +391,15 @@ void hap_gaps_break(hap_gaps *g);
 
 typedef struct hap_baseline_def {
 	double duration_s; /* reading time to cover (rests not counted) */
-	int rt_priority;   /* as the servo: SCHED_FIFO priority, 0 = normal scheduling */
+	int rt_priority;   /* SCHED_FIFO priority (default 80, as the servo), 0 = normal */
 	int cpu;           /* pin to this CPU, -1 = don't */
 	double burst_s;    /* read this long, then rest (RT throttling, baseline.c) */
 	double rest_s;
 } hap_baseline_def;
 
 hap_baseline_def hap_baseline_default_def(void);
-/* Runs the bare clock-reading loop on its own thread (the servo's policy and
- * CPU) and feeds every reading into each of gaps[0..n-1]. *rt_ok (may be
+/* Runs the bare clock-reading loop on its own thread (def's policy and CPU)
+ * and feeds every reading into each of gaps[0..n-1]. *rt_ok (may be
  * NULL) says whether SCHED_FIFO was granted, msg (may be NULL) why not. */
 int hap_baseline_run(const hap_baseline_def *def, hap_gaps *const *gaps, int n, int *rt_ok,
                      char *msg, size_t cap, core_err *e);
