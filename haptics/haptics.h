@@ -353,7 +353,7 @@ long long hap_wait_until(const hap_clock *c, long long deadline_ns, long long sp
 /* The default (HAP_SPIN_AUTO): spin this fraction of the period at this
  * rate and above, sleep only below (measured on the development VM,
  * docs/BENCHMARKS.md ## haptics; docs/rig.md "Real time"). */
-#define HAP_SPIN_DEFAULT_FROM_HZ  2000.0
+#define HAP_SPIN_DEFAULT_FROM_HZ  1000.0
 #define HAP_SPIN_DEFAULT_FRACTION 0.7
 #define HAP_SPIN_AUTO             (-1LL)
 
