@@ -18,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 typedef struct opts {
 	const char *data, *vehicle, *report, *out, *holdout;
@@ -136,7 +137,9 @@ too_many:
 static void progress(void *user, const char *what, int i, int n)
 {
 	const opts *o = user;
-	if (o->quiet)
+	/* a line redrawn in place: on a terminal only (a log would get every
+	 * redraw on one line); the summary after it is printed anyway */
+	if (o->quiet || !isatty(2))
 		return;
 	fprintf(stderr, "\r  %-60.60s %3d/%d", what, i + 1 > n ? n : i + 1, n);
 	if (i + 1 >= n)
