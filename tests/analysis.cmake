@@ -63,6 +63,11 @@ if(TARGET steerlab)
 			-o ${CMAKE_CURRENT_BINARY_DIR}/tmp/never.cfg --quiet)
 	set_tests_properties(analysis.cli_unknown_effect PROPERTIES
 		PASS_REGULAR_EXPRESSION "unknown effect or parameter 'rack_stiction'")
+	# the report renders in a browser: chromium headless, the screenshot checked
+	add_test(NAME analysis.report_renders_in_chromium
+		COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.sh $<TARGET_FILE:steerlab>
+			${STEERLAB_ASSETS_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tmp/report_browser)
+	set_tests_properties(analysis.report_renders_in_chromium PROPERTIES TIMEOUT 300)
 	# docs/adding-an-effect.md: the Cardan joints on their example
 	add_test(NAME analysis.cli_cardan_compare
 		COMMAND steerlab compare
