@@ -44,7 +44,10 @@ drive_view_xvfb)
 	[ $rc -eq 0 ] || { [ $rc -eq 1 ] && grep -q "faults during the session: OVERRUN$" "$tmp/log"; } ||
 		{ cat "$tmp/log"; fail "drive --view exited $rc"; }
 	n=$(sed -n 's/.*live view: \([0-9]*\) frames drawn.*/\1/p' "$tmp/log")
-	[ -n "$n" ] && [ "$n" -ge 20 ] || { cat "$tmp/log"; fail "live view drew '${n}' frames in 2 s"; }
+	# several frames, not a frame rate: how many a busy machine draws is its
+	# business (under ASan beside another test, with the servo spinning on
+	# a core, 15 in 2 s)
+	[ -n "$n" ] && [ "$n" -ge 3 ] || { cat "$tmp/log"; fail "live view drew '${n}' frames in 2 s"; }
 	[ -s "$tmp/s.csv" ] || fail "no session trace"
 	;;
 drive_view_no_display)
