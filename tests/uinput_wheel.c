@@ -10,8 +10,9 @@
  * event node (/dev/input/eventN) to NODE_FILE once it exists, then, from the
  * first force-feedback upload (the program under test opened the wheel) on,
  * moves it every 10 ms: ABS_X = 8192 sin(2 pi 0.5 t), the throttle (ABS_Z)
- * full for the first second. It answers the force-feedback uploads and erases and
- * logs what the driver of the wheel sees, one line each, to EVENT_LOG:
+ * full for the first second, with t = 10 ms per report (see the loop). It answers the
+ * force-feedback uploads and erases and logs what the driver of the wheel sees, one line each, to
+ * EVENT_LOG:
  *
  *   T_S upload ID LEVEL       EVIOCSFF of an FF_CONSTANT effect (level -32767..32767)
  *   T_S play ID VALUE         EV_FF play (VALUE 1) or stop (0)
@@ -145,6 +146,7 @@ int main(int argc, char **argv)
 	signal(SIGTERM, on_signal);
 	signal(SIGINT, on_signal);
 	double t0 = now_s(), t_move = t0, t_open = -1.0;
+	long n_moves = 0;
 	int uploads = 0;
 	while (!g_quit && now_s() - t0 < duration_s) {
 		struct pollfd p = {.fd = ufd, .events = POLLIN};
@@ -183,12 +185,21 @@ int main(int argc, char **argv)
 		}
 		double now = now_s();
 		if (t_open >= 0.0 && now - t_move >= 0.01) {
-			double t = now - t0 - t_open;
+			/* The hand's time advances 10 ms a report, not by the clock: a
+			 * stall of this slow guest between reading the clock and the
+			 * write (which stamps the event) would otherwise move the wheel
+			 * by the stall's worth between two stamps a few ms apart, a
+			 * speed no hand reached (a false OVERSPEED, seen under load). A
+			 * stall now slows the hand down instead. */
+			double t = 0.01 * (double)n_moves++;
 			emit(ufd, EV_ABS, ABS_X, (int)lround(8192.0 * sin(2.0 * M_PI * 0.5 * t)));
 			emit(ufd, EV_ABS, ABS_Z, t < 1.0 ? 255 : 0);
 			emit(ufd, EV_ABS, ABS_RZ, 0);
 			emit(ufd, EV_SYN, SYN_REPORT, 0);
-			t_move = now;
+			/* the next report 10 ms after this one's write, when its
+			 * stamp was taken: two stamps never closer than the hand's
+			 * 10 ms step, so the wheel is never faster than the sine */
+			t_move = now_s();
 		}
 		fflush(log);
 	}
