@@ -187,6 +187,16 @@ typedef struct end_kin {
 	double r[3], P[3], Pd[3], w[3];
 } end_kin;
 
+/* the point p of body bd: its arm r, position P and velocity Pd */
+static inline void end_of_body(const eng_body *bd, const double p[3], end_kin *k)
+{
+	double t[3];
+	m3_mul_v(k->r, bd->R, p);
+	v3_add(k->P, bd->x, k->r);
+	v3_cross(t, bd->w, k->r);
+	v3_add(k->Pd, bd->v, t);
+}
+
 static void end_of(const eng_world *w, int b, const double p[3], end_kin *k)
 {
 	if (b == ENG_GROUND) {
@@ -194,13 +204,8 @@ static void end_of(const eng_world *w, int b, const double p[3], end_kin *k)
 		v3_copy(k->P, p);
 		return;
 	}
-	const eng_body *bd = &w->body[b];
-	double t[3];
-	m3_mul_v(k->r, bd->R, p);
-	v3_add(k->P, bd->x, k->r);
-	v3_cross(t, bd->w, k->r);
-	v3_add(k->Pd, bd->v, t);
-	v3_copy(k->w, bd->w);
+	end_of_body(&w->body[b], p, k);
+	v3_copy(k->w, w->body[b].w);
 }
 
 static void row_zero(eng_row *r)
@@ -274,52 +279,51 @@ static void rows_rotation_lock(const eng_world *w, const eng_joint *j, const end
 	}
 }
 
-/* A distance link between two bodies (the massless links: all but a few of
- * the vehicle's rows), sliding end or not: the general path's arithmetic in
- * the same order, without its copies and zero fills. */
-static void rows_distance_bodies(const eng_world *w, const eng_joint *j, eng_row *r)
+/* The row of a distance link of length L between the ends A and B (every
+ * field of the row set). */
+static inline void row_distance(const end_kin *A, const end_kin *B, double L, eng_row *r)
 {
-	const eng_body *ba = &w->body[j->a], *bb = &w->body[j->b];
-	double p[3], ra[3], rb[3], Pa[3], Pb[3], Pda[3], Pdb[3], t[3];
-	if (j->slides) {
-		double h = w->drive_start ? w->def.dt_s : 0.0;
-		double sp = j->slide_pos - h * j->slide_vel;
-		for (int k = 0; k < 3; k++)
-			p[k] = j->pa[k] + sp * j->us[k];
-	} else {
-		v3_copy(p, j->pa);
-	}
-	m3_mul_v(ra, ba->R, p);
-	v3_add(Pa, ba->x, ra);
-	v3_cross(t, ba->w, ra);
-	v3_add(Pda, ba->v, t);
-	if (j->slides) {
-		double u[3];
-		m3_mul_v(u, ba->R, j->us);
-		v3_axpy(Pda, j->slide_vel, u);
-	}
-	m3_mul_v(rb, bb->R, j->pb);
-	v3_add(Pb, bb->x, rb);
-	v3_cross(t, bb->w, rb);
-	v3_add(Pdb, bb->v, t);
-	double d[3], dd[3], L = j->length;
-	v3_sub(d, Pb, Pa);
-	v3_sub(dd, Pdb, Pda);
+	double d[3], dd[3], t[3];
+	v3_sub(d, B->P, A->P);
+	v3_sub(dd, B->Pd, A->Pd);
 	double il = 1.0 / L;
 	for (int k = 0; k < 3; k++) {
 		r->jb[k] = d[k] * il;
 		r->ja[k] = -d[k] * il;
 	}
-	v3_cross(t, rb, d);
+	v3_cross(t, B->r, d);
 	for (int k = 0; k < 3; k++)
 		r->jb[3 + k] = t[k] * il;
-	v3_cross(t, ra, d);
+	v3_cross(t, A->r, d);
 	for (int k = 0; k < 3; k++)
 		r->ja[3 + k] = -t[k] * il;
 	r->phi = (v3_dot(d, d) - L * L) * 0.5 * il;
 	r->phidot = v3_dot(d, dd) * il;
 	r->acc = 0.0;
 	r->drive = 0;
+}
+
+/* A distance link between two bodies (the massless links: all but a few of
+ * the vehicle's rows), sliding end or not: the general path without its
+ * copies, zero fills and dispatch; the same arithmetic, the same bits. */
+static void rows_distance_bodies(const eng_world *w, const eng_joint *j, eng_row *r)
+{
+	const eng_body *ba = &w->body[j->a];
+	double p[3];
+	end_kin A, B;
+	if (j->slides) {
+		double h = w->drive_start ? w->def.dt_s : 0.0, u[3];
+		double sp = j->slide_pos - h * j->slide_vel;
+		for (int k = 0; k < 3; k++)
+			p[k] = j->pa[k] + sp * j->us[k];
+		end_of_body(ba, p, &A);
+		m3_mul_v(u, ba->R, j->us);
+		v3_axpy(A.Pd, j->slide_vel, u);
+	} else {
+		end_of_body(ba, j->pa, &A);
+	}
+	end_of_body(&w->body[j->b], j->pb, &B);
+	row_distance(&A, &B, j->length, r);
 }
 
 void eng_joint_rows(const eng_world *w, const eng_joint *j, eng_row *out, int phi_only)
@@ -354,27 +358,9 @@ void eng_joint_rows(const eng_world *w, const eng_joint *j, eng_row *out, int ph
 		rows_ball(&A, &B, out);
 		rows_rotation_lock(w, j, &A, &B, out + 3);
 		break;
-	case ENG_JOINT_DISTANCE: {
-		eng_row *r = &out[0];
-		double d[3], dd[3], t[3], L = j->length;
-		v3_sub(d, B.P, A.P);
-		v3_sub(dd, B.Pd, A.Pd);
-		row_zero(r);
-		double il = 1.0 / L;
-		for (int k = 0; k < 3; k++) {
-			r->jb[k] = d[k] * il;
-			r->ja[k] = -d[k] * il;
-		}
-		v3_cross(t, B.r, d);
-		for (int k = 0; k < 3; k++)
-			r->jb[3 + k] = t[k] * il;
-		v3_cross(t, A.r, d);
-		for (int k = 0; k < 3; k++)
-			r->ja[3 + k] = -t[k] * il;
-		r->phi = (v3_dot(d, d) - L * L) * 0.5 * il;
-		r->phidot = v3_dot(d, dd) * il;
+	case ENG_JOINT_DISTANCE:
+		row_distance(&A, &B, j->length, &out[0]);
 		break;
-	}
 	case ENG_JOINT_HINGE: {
 		rows_ball(&A, &B, out);
 		double u[3], m[3], c[3], dw[3];
