@@ -97,13 +97,6 @@ typedef struct baseline_run {
 	int n;
 } baseline_run;
 
-static long long now_ns(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
 static void sleep_s(double s)
 {
 	struct timespec ts;
@@ -123,11 +116,11 @@ static void *baseline_thread(void *arg)
 	long long covered = 0;
 	while (covered < total) {
 		long long len = total - covered < burst ? total - covered : burst;
-		long long t0 = now_ns(), t = t0;
+		long long t0 = core_now_ns(), t = t0;
 		for (int i = 0; i < r->n; i++)
 			hap_gaps_break(r->gaps[i]);
 		while (t - t0 < len) {
-			t = now_ns();
+			t = core_now_ns();
 			for (int i = 0; i < r->n; i++)
 				hap_gaps_add(r->gaps[i], t);
 		}

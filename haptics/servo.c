@@ -53,13 +53,6 @@ hap_servo_def hap_servo_default_def(void)
 	return d;
 }
 
-static long long mono_ns(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
 int hap_servo_init(hap_servo *s, const hap_servo_def *def, core_err *e)
 {
 	memset(s, 0, sizeof *s);
@@ -142,7 +135,7 @@ static void zero_and_disable(hap_servo *s)
 double hap_servo_step(hap_servo *s, long long now_ns, double latency_s, int missed)
 {
 	hap_device *d = s->def.dev;
-	long long c0 = mono_ns();
+	long long c0 = core_now_ns();
 
 	/* An e-stop acts before anything else can go wrong this period. */
 	int estop = atomic_exchange_explicit(&s->estop_req, 0, memory_order_acq_rel);
@@ -215,7 +208,7 @@ double hap_servo_step(hap_servo *s, long long now_ns, double latency_s, int miss
 	atomic_store_explicit(&s->faults_pub, s->safety.latched, memory_order_release);
 	atomic_store_explicit(&s->armed_pub, s->safety.armed, memory_order_release);
 
-	long long c1 = mono_ns();
+	long long c1 = core_now_ns();
 	double compute_s = (double)(c1 - c0) * 1e-9;
 	s->stats.periods++;
 	s->stats.misses += (uint64_t)(missed > 0 ? missed : 0);

@@ -34,9 +34,7 @@
 static long long mono_now_ns(void *ctx)
 {
 	(void)ctx;
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+	return core_now_ns();
 }
 
 static void mono_sleep_until_ns(void *ctx, long long t_ns)
