@@ -12,30 +12,7 @@
 #include "engine.h"
 #include "mb_vehicle.h"
 
-/* ---- allocation counter (the test is linked with -Wl,--wrap=malloc,...) */
-
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t m);
-void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t n, size_t m);
-void *__wrap_realloc(void *p, size_t n);
-static volatile long g_allocs;
-void *__wrap_malloc(size_t n)
-{
-	g_allocs++;
-	return __real_malloc(n);
-}
-void *__wrap_calloc(size_t n, size_t m)
-{
-	g_allocs++;
-	return __real_calloc(n, m);
-}
-void *__wrap_realloc(void *p, size_t n)
-{
-	g_allocs++;
-	return __real_realloc(p, n);
-}
+#include "alloc_count.h" /* n_allocs */
 
 static const eng_kind kinds[2] = {ENG_ODE, ENG_MASSLESS};
 
@@ -541,7 +518,7 @@ static int massless_step_does_not_allocate(void)
 	ENSURE(w);
 	core_err e;
 	ENSURE(eng_world_finalize(w, &e) == 0);
-	long before = g_allocs;
+	long before = n_allocs;
 	double sink = 0;
 	for (int n = 0; n < 1000; n++) {
 		double f[3] = {0, 0.1, 0};
@@ -551,10 +528,10 @@ static int massless_step_does_not_allocate(void)
 		eng_world_drift(w, &d);
 		sink += d.pos_max;
 	}
-	ENSURE(g_allocs == before);
+	ENSURE(n_allocs == before);
 	/* and the counter does count */
 	void *volatile p = malloc(16);
-	ENSURE(g_allocs == before + 1);
+	ENSURE(n_allocs == before + 1);
 	free(p);
 	ENSURE(isfinite(sink));
 	eng_world_destroy(w);
@@ -992,14 +969,14 @@ static int vehicle_step_does_not_allocate(void)
 	ENSURE(mb);
 	veh_mb_set_state_at_rest(mb, 15.0);
 	core_err e;
-	long before = g_allocs;
+	long before = n_allocs;
 	for (int n = 0; n < 2000; n++) {
 		veh_mb_set_rack(mb, 0.01 * sin(n * 1e-3 * 6.0), 0.06 * cos(n * 1e-3 * 6.0));
 		test_tyres(mb, &d, NULL);
 		ENSURE(veh_mb_step(mb, &e) == 0);
 		(void)veh_mb_rack_force_n(mb);
 	}
-	ENSURE(g_allocs == before);
+	ENSURE(n_allocs == before);
 	veh_mb_destroy(mb);
 	return 0;
 }

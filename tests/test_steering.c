@@ -12,30 +12,7 @@
 	((1u << STEER_FX_POWER_ASSIST) | (1u << STEER_FX_ACTIVE_RETURN) |                          \
 	 (1u << STEER_FX_ACTIVE_DAMPING) | (1u << STEER_FX_FRICTION_COMP))
 
-/* Allocation counter: the test program is linked with -Wl,--wrap=malloc,... (steering.cmake),
- * so every malloc/calloc/realloc from the steering library passes through here. */
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t m);
-void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t n, size_t m);
-void *__wrap_realloc(void *p, size_t n);
-static long n_allocs;
-void *__wrap_malloc(size_t n)
-{
-	n_allocs++;
-	return __real_malloc(n);
-}
-void *__wrap_calloc(size_t n, size_t m)
-{
-	n_allocs++;
-	return __real_calloc(n, m);
-}
-void *__wrap_realloc(void *p, size_t n)
-{
-	n_allocs++;
-	return __real_realloc(p, n);
-}
+#include "alloc_count.h" /* n_allocs */
 
 static const char *tmp_path(const char *name)
 {

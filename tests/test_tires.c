@@ -10,31 +10,7 @@
 #include <float.h>
 #include <stdlib.h>
 
-/* Allocation counter: tires.cmake links this program with
- * -Wl,--wrap=malloc,calloc,realloc, so every allocation made by the
- * statically linked steerlab code passes through here. */
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t m);
-void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t n, size_t m);
-void *__wrap_realloc(void *p, size_t n);
-static long n_allocs;
-void *__wrap_malloc(size_t n)
-{
-	n_allocs++;
-	return __real_malloc(n);
-}
-void *__wrap_calloc(size_t n, size_t m)
-{
-	n_allocs++;
-	return __real_calloc(n, m);
-}
-void *__wrap_realloc(void *p, size_t n)
-{
-	n_allocs++;
-	return __real_realloc(p, n);
-}
+#include "alloc_count.h" /* n_allocs */
 
 #define ASSETS STEERLAB_ASSETS_DIR
 #define TMP    STEERLAB_TEST_TMP

@@ -14,34 +14,7 @@
 
 #define VEH_DIR STEERLAB_ASSETS_DIR "/vehicles"
 
-/* Allocation counter: the test binary links with -Wl,--wrap=malloc,calloc,
- * realloc (tests/vehicle.cmake), so every allocation made by steerlab's own
- * code (the static libraries) passes here. */
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t m);
-void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t n, size_t m);
-void *__wrap_realloc(void *p, size_t n);
-static long n_allocs;
-
-void *__wrap_malloc(size_t n)
-{
-	n_allocs++;
-	return __real_malloc(n);
-}
-
-void *__wrap_calloc(size_t n, size_t m)
-{
-	n_allocs++;
-	return __real_calloc(n, m);
-}
-
-void *__wrap_realloc(void *p, size_t n)
-{
-	n_allocs++;
-	return __real_realloc(p, n);
-}
+#include "alloc_count.h" /* n_allocs */
 
 static int load(const char *name, veh_def *d)
 {
