@@ -17,7 +17,9 @@ void *__wrap_malloc(size_t n);
 void *__wrap_calloc(size_t n, size_t m);
 void *__wrap_realloc(void *p, size_t n);
 
-static long n_allocs;
+/* volatile: the compiler may assume a call to malloc leaves a static it
+ * never saw escape untouched, and fold the count across it */
+static volatile long n_allocs;
 
 void *__wrap_malloc(size_t n)
 {
