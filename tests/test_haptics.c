@@ -23,6 +23,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "uinput_dev.h"
+
 #define SKIP 77
 
 /* ---------------------------------------------------------------------- */
@@ -1476,32 +1478,12 @@ static int fake_wheel_create(fake_wheel *fw, pthread_t *th, char *path, size_t c
 		       strerror(errno));
 		return SKIP;
 	}
-	ioctl(ufd, UI_SET_EVBIT, EV_KEY);
-	ioctl(ufd, UI_SET_KEYBIT, BTN_TRIGGER);
-	ioctl(ufd, UI_SET_KEYBIT, BTN_THUMB);
-	ioctl(ufd, UI_SET_EVBIT, EV_ABS);
-	ioctl(ufd, UI_SET_ABSBIT, ABS_X);
-	ioctl(ufd, UI_SET_ABSBIT, ABS_Z);
-	ioctl(ufd, UI_SET_ABSBIT, ABS_RZ);
-	ioctl(ufd, UI_SET_EVBIT, EV_FF);
-	ioctl(ufd, UI_SET_FFBIT, FF_CONSTANT);
-	ioctl(ufd, UI_SET_FFBIT, FF_GAIN);
-	ioctl(ufd, UI_SET_FFBIT, FF_AUTOCENTER);
-	struct uinput_user_dev ud;
-	memset(&ud, 0, sizeof ud);
-	snprintf(ud.name, sizeof ud.name, "steerlab fake wheel");
-	ud.id.bustype = BUS_VIRTUAL;
-	ud.id.vendor = 0x1234;
-	ud.id.product = 0x5678;
-	ud.ff_effects_max = 4;
-	ud.absmin[ABS_X] = -32768;
-	ud.absmax[ABS_X] = 32767;
-	ud.absmin[ABS_Z] = 0;
-	ud.absmax[ABS_Z] = 255;
-	ud.absmin[ABS_RZ] = 0;
-	ud.absmax[ABS_RZ] = 255;
-	ENSURE(write(ufd, &ud, sizeof ud) == (ssize_t)sizeof ud);
-	ENSURE(ioctl(ufd, UI_DEV_CREATE) == 0);
+	const char *what = "";
+	if (uinput_wheel_create(ufd, "steerlab fake wheel", 0x5678, &what) < 0) {
+		printf("uinput: %s: %s\n", what, strerror(errno));
+		close(ufd);
+		return 1;
+	}
 	fw->fd = ufd;
 	atomic_init(&fw->stop, 0);
 	atomic_init(&fw->uploads, 0);

@@ -35,6 +35,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "uinput_dev.h"
+
 static volatile sig_atomic_t g_quit;
 
 static void on_signal(int sig)
@@ -97,34 +99,9 @@ int main(int argc, char **argv)
 	int ufd = open("/dev/uinput", O_RDWR | O_NONBLOCK);
 	if (ufd < 0)
 		return die("/dev/uinput");
-	static const int keys[] = {BTN_TRIGGER, BTN_THUMB};
-	static const int abs_axes[] = {ABS_X, ABS_Z, ABS_RZ};
-	static const int ffs[] = {FF_CONSTANT, FF_GAIN, FF_AUTOCENTER};
-	int bad = ioctl(ufd, UI_SET_EVBIT, EV_KEY) < 0 || ioctl(ufd, UI_SET_EVBIT, EV_ABS) < 0 ||
-	          ioctl(ufd, UI_SET_EVBIT, EV_FF) < 0;
-	for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
-		bad |= ioctl(ufd, UI_SET_KEYBIT, keys[i]) < 0;
-	for (size_t i = 0; i < sizeof abs_axes / sizeof abs_axes[0]; i++)
-		bad |= ioctl(ufd, UI_SET_ABSBIT, abs_axes[i]) < 0;
-	for (size_t i = 0; i < sizeof ffs / sizeof ffs[0]; i++)
-		bad |= ioctl(ufd, UI_SET_FFBIT, ffs[i]) < 0;
-	if (bad)
-		return die("UI_SET_*BIT");
-	struct uinput_user_dev ud;
-	memset(&ud, 0, sizeof ud);
-	snprintf(ud.name, sizeof ud.name, "steerlab uinput wheel");
-	ud.id.bustype = BUS_VIRTUAL;
-	ud.id.vendor = 0x1234;
-	ud.id.product = 0x5679;
-	ud.ff_effects_max = 4;
-	ud.absmin[ABS_X] = -32768;
-	ud.absmax[ABS_X] = 32767;
-	ud.absmax[ABS_Z] = 255;
-	ud.absmax[ABS_RZ] = 255;
-	if (write(ufd, &ud, sizeof ud) != (ssize_t)sizeof ud)
-		return die("write uinput_user_dev");
-	if (ioctl(ufd, UI_DEV_CREATE) < 0)
-		return die("UI_DEV_CREATE");
+	const char *what = "";
+	if (uinput_wheel_create(ufd, "steerlab uinput wheel", 0x5679, &what) < 0)
+		return die(what);
 
 	char node[64] = "";
 	int found = -1;
