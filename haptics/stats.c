@@ -6,6 +6,7 @@
 #include "haptics.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #define HIST_X0_S  1e-7
@@ -69,6 +70,33 @@ static double avg_s(const hap_hist *h)
 	return h->n ? h->sum_s / (double)h->n : NAN;
 }
 
+enum { ROW_AVG, ROW_MEDIAN, ROW_P999, ROW_MAX, ROW_MIN };
+
+/* Rows of the histogram at byte offset `off` in each run's stats, one per
+ * kind, in ms: "WHAT KIND [ms]" and a column per run. */
+static void hist_rows(FILE *f, const char *what, size_t off, const int *kinds, int nk,
+                      const hap_servo_stats *const *stats, int n)
+{
+	static const char *const kind_name[] = {"Average", "Median", "p99.9", "Maximum", "Minimum"};
+	for (int r = 0; r < nk; r++) {
+		char name[40];
+		snprintf(name, sizeof name, "%s %s [ms]", what, kind_name[kinds[r]]);
+		fprintf(f, "%-26s", name);
+		for (int i = 0; i < n; i++) {
+			const hap_hist *h = (const hap_hist *)((const char *)stats[i] + off);
+			double v = kinds[r] == ROW_AVG      ? avg_s(h)
+			           : kinds[r] == ROW_MEDIAN ? hap_hist_quantile(h, 0.5)
+			           : kinds[r] == ROW_P999   ? hap_hist_quantile(h, 0.999)
+			           : kinds[r] == ROW_MAX    ? h->max_s
+			                                    : h->min_s;
+			if (h->n == 0)
+				v = NAN;
+			fprintf(f, " %14.4f", v * 1e3);
+		}
+		fprintf(f, "\n");
+	}
+}
+
 void hap_stats_print(FILE *f, const hap_servo_stats *const *stats, int n, const char *const *labels)
 {
 	/* seed 000 Table 3 lists average, maximum and minimum of the
@@ -78,28 +106,9 @@ void hap_stats_print(FILE *f, const hap_servo_stats *const *stats, int n, const 
 	for (int i = 0; i < n; i++)
 		fprintf(f, " %14s", labels[i]);
 	fprintf(f, "\n");
-	static const char *const rows[] = {"Average", "Median", "p99.9", "Maximum", "Minimum"};
-	for (int part = 0; part < 2; part++) {
-		for (int r = 0; r < 5; r++) {
-			char name[40];
-			snprintf(name, sizeof name, "%s %s [ms]", part == 0 ? "compute" : "latency",
-			         rows[r]);
-			fprintf(f, "%-26s", name);
-			for (int i = 0; i < n; i++) {
-				const hap_hist *h =
-				        part == 0 ? &stats[i]->compute : &stats[i]->latency;
-				double v = r == 0   ? avg_s(h)
-				           : r == 1 ? hap_hist_quantile(h, 0.5)
-				           : r == 2 ? hap_hist_quantile(h, 0.999)
-				           : r == 3 ? h->max_s
-				                    : h->min_s;
-				if (h->n == 0)
-					v = NAN;
-				fprintf(f, " %14.4f", v * 1e3);
-			}
-			fprintf(f, "\n");
-		}
-	}
+	static const int seed_rows[] = {ROW_AVG, ROW_MEDIAN, ROW_P999, ROW_MAX, ROW_MIN};
+	hist_rows(f, "compute", offsetof(hap_servo_stats, compute), seed_rows, 5, stats, n);
+	hist_rows(f, "latency", offsetof(hap_servo_stats, latency), seed_rows, 5, stats, n);
 	fprintf(f, "%-26s", "compute p99.9 / period");
 	for (int i = 0; i < n; i++)
 		fprintf(f, " %13.2f%%",
@@ -114,21 +123,10 @@ void hap_stats_print(FILE *f, const hap_servo_stats *const *stats, int n, const 
 	fprintf(f, "\n%-26s", "spin margin [us]");
 	for (int i = 0; i < n; i++)
 		fprintf(f, " %14.1f", (double)stats[i]->spin_ns * 1e-3);
-	static const char *const trows[] = {"Median", "p99.9", "Maximum"};
-	for (int r = 0; r < 3; r++) {
-		char name[40];
-		snprintf(name, sizeof name, "timer late %s [ms]", trows[r]);
-		fprintf(f, "\n%-26s", name);
-		for (int i = 0; i < n; i++) {
-			const hap_hist *h = &stats[i]->timer_late;
-			double v = h->n == 0 ? NAN
-			           : r == 0  ? hap_hist_quantile(h, 0.5)
-			           : r == 1  ? hap_hist_quantile(h, 0.999)
-			                     : h->max_s;
-			fprintf(f, " %14.4f", v * 1e3);
-		}
-	}
-	fprintf(f, "\n%-26s", "sleep past deadline");
+	fprintf(f, "\n");
+	static const int wait_rows[] = {ROW_MEDIAN, ROW_P999, ROW_MAX};
+	hist_rows(f, "timer late", offsetof(hap_servo_stats, timer_late), wait_rows, 3, stats, n);
+	fprintf(f, "%-26s", "sleep past deadline");
 	for (int i = 0; i < n; i++)
 		fprintf(f, " %14llu", (unsigned long long)stats[i]->spin_overshot);
 	fprintf(f, "\n%-26s", "thread CPU");
