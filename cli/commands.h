@@ -6,6 +6,9 @@ typedef struct cli_command {
 	const char *name;
 	const char *summary;               /* one line for `steerlab --help` */
 	int (*run)(int argc, char **argv); /* argv[0] is the command name; returns exit code */
+	/* when it draws (runs in steerlab-gfx, cli/main.c): NULL never, "" always,
+	 * "--FLAG" when that flag is given */
+	const char *draws;
 } cli_command;
 
 /* Exit codes: 0 success, 1 the job ran and found a failure (a limit broken,

@@ -38,27 +38,28 @@
 
 static const cli_command commands[] = {
         {"demo", "the default job: bench, a maneuver, both engines, a replay video",
-         GFX(cmd_demo_run)},
+         GFX(cmd_demo_run), ""},
         {"bench", "steering systems on a test bench: static test and frequency responses",
-         cmd_bench_run},
+         cmd_bench_run, NULL},
         {"run", "a maneuver on a vehicle (ODE or massless-link engine): trace and summary",
-         cmd_run_run},
+         cmd_run_run, NULL},
         {"compare-engines", "a maneuver on both engines: timing, fit %, traces and plots",
-         cmd_engines_run},
+         cmd_engines_run, NULL},
         {"drive",
          "drive on the rig (sim, CANopen, ODrive, evdev wheel): the wheel steers, the motor "
          "renders the torque",
-         DRIVE_RUN},
+         DRIVE_RUN, "--view"},
         {"timing", "the servo loop's timing table (seed 000 Table 3) at 1, 2 and 4 kHz",
-         cmd_timing_run},
+         cmd_timing_run, NULL},
         {"render", "a replay video of a trace, rendered off-screen (OSMesa, H.264/VP9)",
-         GFX(cmd_render_run)},
+         GFX(cmd_render_run), ""},
         {"compare", "model against a measurement: fit %, errors, steering feel, where it fails",
-         cmd_compare_run},
+         cmd_compare_run, NULL},
         {"diagnose",
          "which effect the model lacks, ranked by the share of the residual it explains",
-         cmd_diagnose_run},
-        {"fit", "fit effect parameters to a measurement and write a new vehicle file", cmd_fit_run},
+         cmd_diagnose_run, NULL},
+        {"fit", "fit effect parameters to a measurement and write a new vehicle file", cmd_fit_run,
+         NULL},
 };
 
 static const int n_commands = (int)(sizeof commands / sizeof commands[0]);
@@ -126,15 +127,15 @@ static int run_gfx(char **argv)
 	return CLI_FAIL;
 }
 
-/* drive draws only with --view */
+/* whether this invocation draws: the table's `draws` */
 static int needs_gfx(const cli_command *c, int argc, char **argv)
 {
-	if (!c->run)
-		return 1;
-	if (c->run != cmd_drive_run)
+	if (!c->draws)
 		return 0;
+	if (!*c->draws)
+		return 1;
 	for (int i = 2; i < argc; i++)
-		if (!strcmp(argv[i], "--view"))
+		if (!strcmp(argv[i], c->draws))
 			return 1;
 	return 0;
 }
