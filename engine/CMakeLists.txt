@@ -4,6 +4,7 @@ add_library(steerlab_engine STATIC
 	world.c
 	constraint.c
 	massless.c
+	mls_star.c
 	ode.c
 )
 target_include_directories(steerlab_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -68,6 +68,11 @@ typedef struct eng_world_def {
 	 * for angular rows) or a non-finite state fails and restores the state. */
 	double max_violation; /* default 1e-2 */
 	double singular_tol;  /* relative pivot tolerance, default 1e-10 */
+	/* Massless: the star path (a hub body and leaves joined only to it, four
+	 * or eight of them, as the vehicle's chassis and uprights) is taken when
+	 * the topology allows; general_solver = 1 keeps the general block
+	 * elimination (the same system, for checking one against the other). */
+	int general_solver;
 } eng_world_def;
 
 eng_world_def eng_default_world_def(void);

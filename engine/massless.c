@@ -78,6 +78,7 @@
 #include <stdlib.h>
 
 #include "eng_internal.h"
+#include "mls_star.h"
 
 typedef struct mls_node {
 	int is_group;
@@ -125,13 +126,16 @@ struct eng_mls {
 	double sspin[ENG_MAX_ROTORS], sangle[ENG_MAX_ROTORS];
 	int body_node[ENG_MAX_BODIES];
 	int row_node[ENG_MAX_ROWS], row_local[ENG_MAX_ROWS];
+	mls_star star; /* the vehicle's topology, when it applies (mls_star.h) */
 };
 
 int eng_mls_create(eng_world *w, core_err *e)
 {
-	w->mls = calloc(1, sizeof *w->mls);
+	/* the star path's vectors want their own alignment */
+	w->mls = aligned_alloc(_Alignof(eng_mls), sizeof *w->mls);
 	if (!w->mls)
 		return core_errorf(e, CORE_ENOMEM, "massless: out of memory");
+	memset(w->mls, 0, sizeof *w->mls);
 	return 0;
 }
 
@@ -221,6 +225,64 @@ static void bs_set(bitset *b, int i)
 static int bs_has(const bitset *b, int i)
 {
 	return (int)((b->w[i >> 6] >> (i & 63)) & 1ULL);
+}
+
+/* The star path applies when every group joins a leaf to one hub body,
+ * every body but the hub is the leaf of exactly one group, the groups have
+ * the same size, and there are MLS_LANES or 2 MLS_LANES leaves. */
+static void star_plan(eng_world *w, eng_mls *s)
+{
+	mls_star *st = &s->star;
+	st->on = 0;
+	const int nleaf = w->nb - 1, ngroup = s->nn - w->nb;
+	if (w->def.general_solver || getenv("MLS_GEN") || nleaf < MLS_LANES || nleaf % MLS_LANES ||
+	    nleaf > MLS_STAR_LEAF || ngroup != nleaf)
+		return;
+	int cnt[ENG_MAX_BODIES] = {0}, ng = s->node[w->nb].n;
+	for (int g = w->nb; g < s->nn; g++) {
+		const mls_node *gn = &s->node[g];
+		if (gn->ba < 0 || gn->bb < 0 || gn->n != ng || ng > MLS_STAR_ROWS)
+			return;
+		cnt[gn->ba]++;
+		cnt[gn->bb]++;
+	}
+	int hub = -1;
+	for (int b = 0; b < w->nb; b++) {
+		if (cnt[b] == ngroup)
+			hub = b;
+		else if (cnt[b] != 1)
+			return;
+	}
+	if (hub < 0)
+		return;
+	int i = 0;
+	for (int b = 0; b < w->nb; b++) {
+		if (b == hub)
+			continue;
+		const mls_node *gn = NULL;
+		for (int g = w->nb; g < s->nn; g++)
+			if (s->node[g].ba == b || s->node[g].bb == b)
+				gn = &s->node[g];
+		CORE_ASSERT(gn);
+		st->leaf[i] = b;
+		st->leaf_off[i] = s->node[s->body_node[b]].vec_off;
+		for (int r = 0; r < ng; r++) {
+			st->row[i][r] = gn->row[r];
+			st->joint[i][r] = gn->joint[r];
+			st->leaf_a[i][r] = w->joint[gn->joint[r]].a == b;
+			st->row_off[i][r] = gn->vec_off + r;
+		}
+		const int ch = i / MLS_LANES, l = i % MLS_LANES;
+		for (int a = 0; a < 3; a++)
+			for (int c = 0; c < 3; c++)
+				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c];
+		i++;
+	}
+	st->nch = nleaf / MLS_LANES;
+	st->ng = ng;
+	st->hub = hub;
+	st->hub_off = s->node[s->body_node[hub]].vec_off;
+	st->on = 1;
 }
 
 int eng_mls_finalize(eng_world *w, core_err *e)
@@ -410,6 +472,7 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 			CORE_ASSERT(gn->j_off[k] >= 0);
 		}
 	}
+	star_plan(w, s);
 	return 0;
 }
 
@@ -539,6 +602,11 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
 	double *F = s->F;
+	if (s->star.on) {
+		for (int b = 0; b < w->nb; b++)
+			eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
+	}
 	memset(F, 0, (size_t)s->nf * sizeof *F);
 	for (int b = 0; b < w->nb; b++) {
 		mls_node *nd = &s->node[s->body_node[b]];
@@ -689,6 +757,10 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 /* x (node-vector layout) <- K^-1 x */
 MLS_SCALAR static void solve(eng_mls *s, double *x)
 {
+	if (s->star.on) {
+		mls_star_solve(&s->star, x);
+		return;
+	}
 	for (int p = 0; p < s->nn; p++) {
 		const mls_node *nd = &s->node[s->order[p]];
 		MLS_DISPATCH(fwd, s, nd, x)

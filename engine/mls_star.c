@@ -1,0 +1,339 @@
+/*
+ * The star path of the massless solver (mls_star.h): the same KKT system of
+ * seed 000 eq. 2 as the general block elimination in massless.c, for the
+ * vehicle's topology, written out for it.
+ *
+ * With the hub h (chassis) and leaves l (uprights), each leaf joined to the
+ * hub by its group of rows with Jacobian blocks J_l (on the leaf) and J_h
+ * (on the hub), the system
+ *
+ *     M_l a_l + J_l^T lambda_l = Q_l                (each leaf)
+ *     M_h a_h + sum_l J_h^T lambda_l = Q_h
+ *     J_l a_l + J_h a_h = c_l                       (each group)
+ *
+ * condenses leaf by leaf. With G = J_l M_l^-1 J_l^T (symmetric positive
+ * definite for independent rows), u = M_l^-1 Q_l and z = G^-1 (J_l u - c):
+ *
+ *     lambda_l = z + G^-1 J_h a_h,      a_l = u - M_l^-1 J_l^T lambda_l,
+ *     (M_h + sum_l J_h^T G^-1 J_h) a_h = Q_h - sum_l J_h^T z,
+ *
+ * the Schur complement of the general path's order (leaf, its group, ...,
+ * hub last), with M_l^-1 = (1/m) I (+) R I_body^-1 R^T taken directly
+ * instead of factoring the leaf's block. The leaves go four at a time, one
+ * per lane of a GCC vector; every lane does the operations of one leaf in
+ * the same order, so a leaf's result does not depend on its lane. G = L D L^T
+ * is checked pivot by pivot as the general path checks its group pivots:
+ * a pivot below singular_tol G_jj names the constraint.
+ */
+#include "mls_star.h"
+
+/* The vectors are passed between inlined helpers only; the ABI note about
+ * 32-byte vectors without AVX does not concern them. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+/* Built twice: for AVX2 (a lane vector is one register) and for the baseline
+ * x86-64 (two SSE2 registers), chosen once at load time (GCC ifunc). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define MLS_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MLS_CLONES
+#endif
+
+typedef mls_v4 V;
+
+static inline __attribute__((always_inline)) V splat(double a)
+{
+	return (V){a, a, a, a};
+}
+
+static inline __attribute__((always_inline)) double hsum(V a)
+{
+	return (a[0] + a[1]) + (a[2] + a[3]);
+}
+
+/* index of (a, b) in the symmetric 3 x 3 (xx xy xz yy yz zz) */
+static inline int s3(int a, int b)
+{
+	static const int ix[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+	return ix[a][b];
+}
+
+static int fail_singular(const eng_world *w, const mls_star *st, int ch, const V *dj,
+                         const V *ref, int j, core_err *e)
+{
+	const double tol = w->def.singular_tol;
+	for (int l = 0; l < MLS_LANES; l++)
+		if (!((*dj)[l] > tol * (*ref)[l]) || !isfinite((*dj)[l])) {
+			int i = ch * MLS_LANES + l;
+			const eng_joint *jt = &w->joint[st->joint[i][j]];
+			return core_errorf(e, CORE_ENUM,
+			                   "massless: singular constraint '%s' (its equation %d): "
+			                   "redundant or degenerate",
+			                   jt->name, st->row[i][j] - jt->row0 + 1);
+		}
+	return 0;
+}
+
+/* One chunk: gather, M^-1, G, its factor, X = G^-1 J_h, and the chunk's
+ * part of the hub's Schur complement (S, lower triangle, 21 entries). ng is
+ * a constant where this is inlined. */
+static inline __attribute__((always_inline)) int
+chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err *e)
+{
+	mls_star_chunk *c = &st->c[ch];
+	/* lanes gathered in registers (a vector built from four loads), not by
+	 * storing lanes one by one: a vector load of four 8-byte stores made a
+	 * moment before waits for them (a failed store-to-load forward) */
+	const int i0 = ch * MLS_LANES;
+	const eng_body *b0 = &w->body[st->leaf[i0]], *b1 = &w->body[st->leaf[i0 + 1]],
+	               *b2 = &w->body[st->leaf[i0 + 2]], *b3 = &w->body[st->leaf[i0 + 3]];
+	c->im = 1.0 / (V){b0->m, b1->m, b2->m, b3->m};
+	V R[3][3];
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++)
+			R[a][b] = (V){b0->R[a][b], b1->R[a][b], b2->R[a][b], b3->R[a][b]};
+	for (int r = 0; r < ng; r++) {
+		const double *jl[MLS_LANES], *jh[MLS_LANES];
+		for (int l = 0; l < MLS_LANES; l++) {
+			const eng_row *row = &w->row[st->row[i0 + l][r]];
+			jl[l] = st->leaf_a[i0 + l][r] ? row->ja : row->jb;
+			jh[l] = st->leaf_a[i0 + l][r] ? row->jb : row->ja;
+		}
+		for (int k = 0; k < 6; k++) {
+			c->jl[r][k] = (V){jl[0][k], jl[1][k], jl[2][k], jl[3][k]};
+			c->jh[r][k] = (V){jh[0][k], jh[1][k], jh[2][k], jh[3][k]};
+		}
+	}
+	/* I_world^-1 = R I_body^-1 R^T */
+	V T[3][3];
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++)
+			T[a][b] = R[a][0] * c->ibinv[0][b] + R[a][1] * c->ibinv[1][b] +
+			          R[a][2] * c->ibinv[2][b];
+	for (int a = 0; a < 3; a++)
+		for (int b = a; b < 3; b++)
+			c->ma[s3(a, b)] = T[a][0] * R[b][0] + T[a][1] * R[b][1] + T[a][2] * R[b][2];
+	/* Y = M^-1 J_l^T, G = J_l Y (lower triangle into l) */
+	for (int r = 0; r < ng; r++) {
+		for (int k = 0; k < 3; k++)
+			c->y[r][k] = c->jl[r][k] * c->im;
+		for (int a = 0; a < 3; a++)
+			c->y[r][3 + a] = c->ma[s3(a, 0)] * c->jl[r][3] +
+			                 c->ma[s3(a, 1)] * c->jl[r][4] + c->ma[s3(a, 2)] * c->jl[r][5];
+	}
+	for (int r = 0; r < ng; r++)
+		for (int q = 0; q <= r; q++) {
+			V g = c->jl[r][0] * c->y[q][0];
+			for (int k = 1; k < 6; k++)
+				g += c->jl[r][k] * c->y[q][k];
+			c->l[r][q] = g;
+		}
+	/* G = L diag(d) L^T in place */
+	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
+	for (int j = 0; j < ng; j++) {
+		V gjj = c->l[j][j], dj = gjj;
+		for (int q = 0; q < j; q++) {
+			v[q] = c->l[j][q] * d[q];
+			dj -= c->l[j][q] * v[q];
+		}
+		mls_m4 ok = dj > splat(w->def.singular_tol) * gjj;
+		if (!(ok[0] & ok[1] & ok[2] & ok[3]) || !isfinite(hsum(dj)))
+			return fail_singular(w, st, ch, &dj, &gjj, j, e);
+		d[j] = dj;
+		c->id[j] = 1.0 / dj;
+		for (int i = j + 1; i < ng; i++) {
+			V t = c->l[i][j];
+			for (int q = 0; q < j; q++)
+				t -= c->l[i][q] * v[q];
+			c->l[i][j] = t * c->id[j];
+		}
+	}
+	/* X = G^-1 J_h, column by column */
+	for (int k = 0; k < 6; k++) {
+		V t[MLS_STAR_ROWS];
+		for (int r = 0; r < ng; r++) {
+			t[r] = c->jh[r][k];
+			for (int q = 0; q < r; q++)
+				t[r] -= c->l[r][q] * t[q];
+		}
+		for (int r = ng - 1; r >= 0; r--) {
+			t[r] *= c->id[r];
+			for (int q = r + 1; q < ng; q++)
+				t[r] -= c->l[q][r] * t[q];
+			c->x[r][k] = t[r];
+		}
+	}
+	/* S += J_h^T X (lower triangle) */
+	int n = 0;
+	for (int a = 0; a < 6; a++)
+		for (int b = 0; b <= a; b++, n++)
+			for (int r = 0; r < ng; r++)
+				S[n] += c->jh[r][a] * c->x[r][b];
+	return 0;
+}
+
+static inline __attribute__((always_inline)) void chunk_down(mls_star *st, int ch,
+                                                             const double *x, V bh[6],
+                                                             const int ng)
+{
+	mls_star_chunk *c = &st->c[ch];
+	const int i0 = ch * MLS_LANES;
+	const double *q0 = x + st->leaf_off[i0], *q1 = x + st->leaf_off[i0 + 1],
+	             *q2 = x + st->leaf_off[i0 + 2], *q3 = x + st->leaf_off[i0 + 3];
+	V Q[6], cr[MLS_STAR_ROWS];
+	for (int k = 0; k < 6; k++)
+		Q[k] = (V){q0[k], q1[k], q2[k], q3[k]};
+	for (int r = 0; r < ng; r++)
+		cr[r] = (V){x[st->row_off[i0][r]], x[st->row_off[i0 + 1][r]],
+		            x[st->row_off[i0 + 2][r]], x[st->row_off[i0 + 3][r]]};
+	for (int k = 0; k < 3; k++)
+		c->u[k] = Q[k] * c->im;
+	for (int a = 0; a < 3; a++)
+		c->u[3 + a] = c->ma[s3(a, 0)] * Q[3] + c->ma[s3(a, 1)] * Q[4] +
+		              c->ma[s3(a, 2)] * Q[5];
+	V t[MLS_STAR_ROWS];
+	for (int r = 0; r < ng; r++) {
+		V s = c->jl[r][0] * c->u[0];
+		for (int k = 1; k < 6; k++)
+			s += c->jl[r][k] * c->u[k];
+		t[r] = s - cr[r];
+		for (int q = 0; q < r; q++)
+			t[r] -= c->l[r][q] * t[q];
+	}
+	for (int r = ng - 1; r >= 0; r--) {
+		t[r] *= c->id[r];
+		for (int q = r + 1; q < ng; q++)
+			t[r] -= c->l[q][r] * t[q];
+		c->z[r] = t[r];
+	}
+	for (int k = 0; k < 6; k++)
+		for (int r = 0; r < ng; r++)
+			bh[k] -= c->jh[r][k] * c->z[r];
+}
+
+static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch, double *x,
+                                                           const double ah[6], const int ng)
+{
+	mls_star_chunk *c = &st->c[ch];
+	V lam[MLS_STAR_ROWS], a[6];
+	for (int r = 0; r < ng; r++) {
+		V s = c->z[r];
+		for (int k = 0; k < 6; k++)
+			s += c->x[r][k] * splat(ah[k]);
+		lam[r] = s;
+	}
+	for (int k = 0; k < 6; k++) {
+		V s = c->u[k];
+		for (int r = 0; r < ng; r++)
+			s -= c->y[r][k] * lam[r];
+		a[k] = s;
+	}
+	for (int l = 0; l < MLS_LANES; l++) {
+		int i = ch * MLS_LANES + l;
+		double *q = x + st->leaf_off[i];
+		for (int k = 0; k < 6; k++)
+			q[k] = a[k][l];
+		for (int r = 0; r < ng; r++)
+			x[st->row_off[i][r]] = lam[r][l];
+	}
+}
+
+static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_star *st,
+                                                             const double Iw[3][3], const int ng,
+                                                             core_err *e)
+{
+	V S[21];
+	for (int n = 0; n < 21; n++)
+		S[n] = splat(0.0);
+	for (int ch = 0; ch < st->nch; ch++) {
+		int r = chunk_factor(w, st, ch, S, ng, e);
+		if (r < 0)
+			return r;
+	}
+	/* the hub: M_h + S, then L diag(kd) L^T (positive definite) */
+	const eng_body *hb = &w->body[st->hub];
+	double(*K)[6] = st->k;
+	int n = 0;
+	for (int a = 0; a < 6; a++)
+		for (int b = 0; b <= a; b++, n++) {
+			double m = 0.0;
+			if (a < 3 && a == b)
+				m = hb->m;
+			else if (a >= 3 && b >= 3)
+				m = Iw[a - 3][b - 3];
+			K[a][b] = m + hsum(S[n]);
+		}
+	double v[6], d[6];
+	for (int j = 0; j < 6; j++) {
+		double dj = K[j][j], ref = dj;
+		for (int q = 0; q < j; q++) {
+			v[q] = K[j][q] * d[q];
+			dj -= K[j][q] * v[q];
+		}
+		if (!(dj > w->def.singular_tol * ref) || !isfinite(dj))
+			return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
+			                   hb->name);
+		d[j] = dj;
+		st->kid[j] = 1.0 / dj;
+		for (int i = j + 1; i < 6; i++) {
+			double t = K[i][j];
+			for (int q = 0; q < j; q++)
+				t -= K[i][q] * v[q];
+			K[i][j] = t * st->kid[j];
+		}
+	}
+	return 0;
+}
+
+static inline __attribute__((always_inline)) void star_solve(mls_star *st, double *x,
+                                                             const int ng)
+{
+	V bh[6];
+	for (int k = 0; k < 6; k++)
+		bh[k] = splat(0.0);
+	for (int ch = 0; ch < st->nch; ch++)
+		chunk_down(st, ch, x, bh, ng);
+	double *xh = x + st->hub_off, t[6];
+	for (int k = 0; k < 6; k++) {
+		t[k] = xh[k] + hsum(bh[k]);
+		for (int q = 0; q < k; q++)
+			t[k] -= st->k[k][q] * t[q];
+	}
+	for (int k = 5; k >= 0; k--) {
+		t[k] *= st->kid[k];
+		for (int q = k + 1; q < 6; q++)
+			t[k] -= st->k[q][k] * t[q];
+	}
+	for (int k = 0; k < 6; k++)
+		xh[k] = t[k];
+	for (int ch = 0; ch < st->nch; ch++)
+		chunk_up(st, ch, x, t, ng);
+}
+
+MLS_CLONES int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3],
+                                core_err *e)
+{
+	switch (st->ng) {
+	case 5:
+		return star_factor(w, st, Iw_hub, 5, e);
+	case 6:
+		return star_factor(w, st, Iw_hub, 6, e);
+	default:
+		return star_factor(w, st, Iw_hub, st->ng, e);
+	}
+}
+
+MLS_CLONES void mls_star_solve(mls_star *st, double *x)
+{
+	switch (st->ng) {
+	case 5:
+		star_solve(st, x, 5);
+		break;
+	case 6:
+		star_solve(st, x, 6);
+		break;
+	default:
+		star_solve(st, x, st->ng);
+		break;
+	}
+}

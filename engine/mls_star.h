@@ -1,0 +1,60 @@
+/*
+ * The massless solver's star path (mls_star.c): the KKT system of seed 000
+ * eq. 2 for a hub body (the chassis) and leaf bodies (the uprights), each
+ * leaf joined to the hub only, by one group of constraint rows of the same
+ * size (a corner's links). The leaves are condensed onto the hub four at a
+ * time, one leaf per SIMD lane; massless.c plans it at finalize and falls
+ * back to the general block elimination for any other topology.
+ */
+#ifndef STEERLAB_MLS_STAR_H
+#define STEERLAB_MLS_STAR_H
+
+#include "eng_internal.h"
+
+#define MLS_LANES      4
+#define MLS_STAR_CH    2 /* chunks of MLS_LANES leaves */
+#define MLS_STAR_LEAF  (MLS_LANES * MLS_STAR_CH)
+#define MLS_STAR_ROWS  6 /* rows of one leaf's group */
+
+/* the alignment is spelled out: without AVX, GCC would give a 32-byte
+ * vector 16-byte alignment in one file and 32 in another (an AVX clone) */
+typedef double mls_v4 __attribute__((vector_size(MLS_LANES * sizeof(double)), aligned(32)));
+typedef long long mls_m4 __attribute__((vector_size(MLS_LANES * sizeof(long long))));
+
+/* one chunk of MLS_LANES leaves, structure of arrays (lane = leaf) */
+typedef struct mls_star_chunk {
+	mls_v4 jl[MLS_STAR_ROWS][6]; /* the rows' Jacobian on the leaf */
+	mls_v4 jh[MLS_STAR_ROWS][6]; /* and on the hub */
+	mls_v4 y[MLS_STAR_ROWS][6];  /* M_leaf^-1 jl^T, row by row */
+	mls_v4 l[MLS_STAR_ROWS][MLS_STAR_ROWS]; /* G = jl M^-1 jl^T = L diag(d) L^T */
+	mls_v4 id[MLS_STAR_ROWS];               /* 1 / d */
+	mls_v4 x[MLS_STAR_ROWS][6];             /* G^-1 jh */
+	mls_v4 ibinv[3][3];                     /* I_body^-1 (set at finalize) */
+	mls_v4 im, ma[6];                       /* 1/m, I_world^-1 (xx xy xz yy yz zz) */
+	mls_v4 u[6], z[MLS_STAR_ROWS];          /* solve: M^-1 Q, G^-1 (jl u - c) */
+} mls_star_chunk;
+
+typedef struct mls_star {
+	int on;
+	int nch; /* chunks in use */
+	int ng;  /* rows per group */
+	int hub;
+	int hub_off;
+	int leaf[MLS_STAR_LEAF];
+	int leaf_off[MLS_STAR_LEAF];
+	int row[MLS_STAR_LEAF][MLS_STAR_ROWS];     /* global row */
+	int row_off[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* its multiplier in the solve vector */
+	int leaf_a[MLS_STAR_LEAF][MLS_STAR_ROWS];  /* the leaf is the joint's body a */
+	int joint[MLS_STAR_LEAF][MLS_STAR_ROWS];   /* the row's joint */
+	mls_star_chunk c[MLS_STAR_CH];
+	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
+	double kid[6];
+} mls_star;
+
+/* Numeric factorisation for the step (rows in w->row, world inertia of the
+ * hub in Iw_hub). 0, or a core error naming the singular constraint. */
+int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_err *e);
+/* x (the general path's node-vector layout) <- K^-1 x */
+void mls_star_solve(mls_star *st, double *x);
+
+#endif
