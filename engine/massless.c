@@ -278,6 +278,33 @@ static void star_plan(eng_world *w, eng_mls *s)
 				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c];
 		i++;
 	}
+	/* direct rows: every row a distance link, a sliding end on the hub */
+	st->direct = 1;
+	for (i = 0; i < nleaf; i++)
+		for (int r = 0; r < ng; r++) {
+			const eng_joint *j = &w->joint[st->joint[i][r]];
+			if (j->type != ENG_JOINT_DISTANCE || (j->slides && j->a != hub))
+				st->direct = 0;
+		}
+	for (i = 0; i < nleaf && st->direct; i++) {
+		mls_star_chunk *c = &st->c[i / MLS_LANES];
+		const int l = i % MLS_LANES;
+		for (int r = 0; r < ng; r++) {
+			const eng_joint *j = &w->joint[st->joint[i][r]];
+			const double *ph = j->a == hub ? j->pa : j->pb;
+			const double *pl = j->a == hub ? j->pb : j->pa;
+			st->slides[i][r] = j->slides;
+			for (int k = 0; k < 3; k++) {
+				c->ph[r][k][l] = ph[k];
+				c->pl[r][k][l] = pl[k];
+				c->us[r][k][l] = j->slides ? j->us[k] : 0.0;
+			}
+			c->len[r][l] = j->length;
+			c->ilen[r][l] = 1.0 / j->length;
+			st->row_leaf[st->row[i][r]] = (short)i;
+			st->row_r[st->row[i][r]] = (short)r;
+		}
+	}
 	st->nch = nleaf / MLS_LANES;
 	st->ng = ng;
 	st->hub = hub;
@@ -868,23 +895,28 @@ int eng_mls_step(eng_world *w, core_err *e)
 		v3_cross(t, c->w, a);
 		v3_axpy(c->t, -r->Is * W, t);
 	}
-	w->drive_start = 1;
-	rows_all(w);
-	w->drive_start = 0;
-	/* drift at the start of the step */
-	w->drift.pos_max = 0.0;
-	w->drift.vel_max = 0.0;
-	w->drift.worst_joint = -1;
-	for (int i = 0; i < w->nj; i++)
-		for (int r = 0; r < w->joint[i].nrows; r++) {
-			const eng_row *row = &w->row[w->joint[i].row0 + r];
-			if (fabs(row->phi) > w->drift.pos_max) {
-				w->drift.pos_max = fabs(row->phi);
-				w->drift.worst_joint = i;
+	const int direct = s->star.on && s->star.direct;
+	if (direct) { /* rows, right-hand side and drift in the star's lanes */
+		mls_star_rows(w, &s->star);
+	} else {
+		w->drive_start = 1;
+		rows_all(w);
+		w->drive_start = 0;
+		/* drift at the start of the step */
+		w->drift.pos_max = 0.0;
+		w->drift.vel_max = 0.0;
+		w->drift.worst_joint = -1;
+		for (int i = 0; i < w->nj; i++)
+			for (int r = 0; r < w->joint[i].nrows; r++) {
+				const eng_row *row = &w->row[w->joint[i].row0 + r];
+				if (fabs(row->phi) > w->drift.pos_max) {
+					w->drift.pos_max = fabs(row->phi);
+					w->drift.worst_joint = i;
+				}
+				if (fabs(row->phidot) > w->drift.vel_max)
+					w->drift.vel_max = fabs(row->phidot);
 			}
-			if (fabs(row->phidot) > w->drift.vel_max)
-				w->drift.vel_max = fabs(row->phidot);
-		}
+	}
 	int rc = factor(w, e);
 	if (rc < 0) {
 		restore_state(w);
@@ -901,7 +933,8 @@ int eng_mls_step(eng_world *w, core_err *e)
 			q[3 + k] = bd->t[k] - g[k];
 		}
 	}
-	rhs_rows(w, x, 1);
+	if (!direct)
+		rhs_rows(w, x, 1);
 	solve(s, x);
 	for (int i = 0; i < w->nj; i++) {
 		eng_joint *j = &w->joint[i];
@@ -930,7 +963,9 @@ int eng_mls_step(eng_world *w, core_err *e)
 	/* position projection with the same factorisation */
 	double viol = 0.0;
 	int worst = -1;
-	if (w->nrows > 0) {
+	if (direct) {
+		mls_star_phi(w, &s->star, &viol, &worst);
+	} else if (w->nrows > 0) {
 		for (int i = 0; i < w->nj; i++) {
 			const eng_joint *j = &w->joint[i];
 			double phi[ENG_MAX_GROUP_ROWS];
@@ -944,12 +979,15 @@ int eng_mls_step(eng_world *w, core_err *e)
 				}
 			}
 		}
+	}
+	if (w->nrows > 0) {
 		if (!(viol <= w->def.max_violation))
 			return fail_diverged(w, e, worst, viol);
 		if (w->def.project) {
 			for (int b = 0; b < w->nb; b++)
 				memset(x + s->node[s->body_node[b]].vec_off, 0, 6 * sizeof *x);
-			rhs_rows(w, x, 2);
+			if (!direct)
+				rhs_rows(w, x, 2);
 			solve(s, x);
 			for (int b = 0; b < w->nb; b++) {
 				eng_body *bd = &w->body[b];
@@ -982,6 +1020,16 @@ int eng_mls_step(eng_world *w, core_err *e)
 	}
 	clear_accumulators(w);
 	return 0;
+}
+
+void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6])
+{
+	const eng_mls *s = w->mls;
+	if (s->star.on && s->star.direct) {
+		mls_star_row_jac(w, &s->star, row, on_b, j);
+		return;
+	}
+	memcpy(j, on_b ? w->row[row].jb : w->row[row].ja, 6 * sizeof *j);
 }
 
 int eng_mls_factor_size(const eng_world *w);

@@ -92,7 +92,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 	for (int a = 0; a < 3; a++)
 		for (int b = 0; b < 3; b++)
 			R[a][b] = (V){b0->R[a][b], b1->R[a][b], b2->R[a][b], b3->R[a][b]};
-	for (int r = 0; r < ng; r++) {
+	for (int r = 0; r < ng && !st->direct; r++) {
 		const double *jl[MLS_LANES], *jh[MLS_LANES];
 		for (int l = 0; l < MLS_LANES; l++) {
 			const eng_row *row = &w->row[st->row[i0 + l][r]];
@@ -184,8 +184,9 @@ static inline __attribute__((always_inline)) void chunk_down(mls_star *st, int c
 	for (int k = 0; k < 6; k++)
 		Q[k] = (V){q0[k], q1[k], q2[k], q3[k]};
 	for (int r = 0; r < ng; r++)
-		cr[r] = (V){x[st->row_off[i0][r]], x[st->row_off[i0 + 1][r]],
-		            x[st->row_off[i0 + 2][r]], x[st->row_off[i0 + 3][r]]};
+		cr[r] = st->direct ? c->cr[r]
+		                   : (V){x[st->row_off[i0][r]], x[st->row_off[i0 + 1][r]],
+		                         x[st->row_off[i0 + 2][r]], x[st->row_off[i0 + 3][r]]};
 	for (int k = 0; k < 3; k++)
 		c->u[k] = Q[k] * c->im;
 	for (int a = 0; a < 3; a++)
@@ -336,4 +337,206 @@ MLS_CLONES void mls_star_solve(mls_star *st, double *x)
 		star_solve(st, x, st->ng);
 		break;
 	}
+}
+
+/* ---- direct rows ---------------------------------------------------------- */
+
+/* r = R p, R the same for every lane (the hub) or a lane each */
+static inline __attribute__((always_inline)) void mv3(V r[3], V R[3][3], const V p[3])
+{
+	for (int a = 0; a < 3; a++)
+		r[a] = R[a][0] * p[0] + R[a][1] * p[1] + R[a][2] * p[2];
+}
+
+static inline __attribute__((always_inline)) void cross3v(V r[3], const V a[3], const V b[3])
+{
+	V x = a[1] * b[2] - a[2] * b[1];
+	V y = a[2] * b[0] - a[0] * b[2];
+	V z = a[0] * b[1] - a[1] * b[0];
+	r[0] = x;
+	r[1] = y;
+	r[2] = z;
+}
+
+static inline __attribute__((always_inline)) void hub_frame(const eng_body *hb, V R[3][3],
+                                                            V x[3], V v[3], V om[3])
+{
+	for (int a = 0; a < 3; a++) {
+		for (int b = 0; b < 3; b++)
+			R[a][b] = splat(hb->R[a][b]);
+		x[a] = splat(hb->x[a]);
+		v[a] = splat(hb->v[a]);
+		om[a] = splat(hb->w[a]);
+	}
+}
+
+static inline __attribute__((always_inline)) void
+leaf_frame(const eng_world *w, const mls_star *st, int ch, V R[3][3], V x[3], V v[3], V om[3])
+{
+	const int i0 = ch * MLS_LANES;
+	const eng_body *b0 = &w->body[st->leaf[i0]], *b1 = &w->body[st->leaf[i0 + 1]],
+	               *b2 = &w->body[st->leaf[i0 + 2]], *b3 = &w->body[st->leaf[i0 + 3]];
+	for (int a = 0; a < 3; a++) {
+		for (int b = 0; b < 3; b++)
+			R[a][b] = (V){b0->R[a][b], b1->R[a][b], b2->R[a][b], b3->R[a][b]};
+		x[a] = (V){b0->x[a], b1->x[a], b2->x[a], b3->x[a]};
+		v[a] = (V){b0->v[a], b1->v[a], b2->v[a], b3->v[a]};
+		om[a] = (V){b0->w[a], b1->w[a], b2->w[a], b3->w[a]};
+	}
+}
+
+/* the slide travel of row r in each lane (0 where the row does not slide) */
+static inline __attribute__((always_inline)) void slide_of(const eng_world *w,
+                                                           const mls_star *st, int ch, int r,
+                                                           double back_s, V *sp, V *sv)
+{
+	for (int l = 0; l < MLS_LANES; l++) {
+		int i = ch * MLS_LANES + l;
+		double p = 0.0, v = 0.0;
+		if (st->slides[i][r]) {
+			const eng_joint *j = &w->joint[st->joint[i][r]];
+			p = j->slide_pos - back_s * j->slide_vel;
+			v = j->slide_vel;
+		}
+		(*sp)[l] = p;
+		(*sv)[l] = v;
+	}
+}
+
+/* The distance row of constraint.c (row_distance), lane by lane: with
+ * d = P_leaf - P_hub the leaf's block is (d, r_leaf x d) / L and the hub's
+ * -(d, r_hub x d) / L whichever end is the joint's body a (d changes sign
+ * with the order, and so does each block: the same values). */
+static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_star *st,
+                                                            const int ng)
+{
+	const eng_body *hb = &w->body[st->hub];
+	const double h = w->def.dt_s, ih = 1.0 / h;
+	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
+	V Rh[3][3], xh[3], vh[3], wh[3];
+	hub_frame(hb, Rh, xh, vh, wh);
+	double phi[MLS_STAR_LEAF][MLS_STAR_ROWS], phid[MLS_STAR_LEAF][MLS_STAR_ROWS];
+	for (int ch = 0; ch < st->nch; ch++) {
+		mls_star_chunk *c = &st->c[ch];
+		V Rl[3][3], xl[3], vl[3], wl[3];
+		leaf_frame(w, st, ch, Rl, xl, vl, wl);
+		for (int r = 0; r < ng; r++) {
+			V sp, sv, p[3], rh[3], rl[3], t[3], u[3], d[3], dd[3];
+			slide_of(w, st, ch, r, h, &sp, &sv);
+			for (int k = 0; k < 3; k++)
+				p[k] = c->ph[r][k] + sp * c->us[r][k];
+			mv3(rh, Rh, p);
+			mv3(u, Rh, c->us[r]);
+			cross3v(t, wh, rh);
+			V Ph[3], Pdh[3], Pl[3], Pdl[3];
+			for (int k = 0; k < 3; k++) {
+				Ph[k] = xh[k] + rh[k];
+				Pdh[k] = vh[k] + t[k];
+				Pdh[k] += sv * u[k];
+			}
+			mv3(rl, Rl, c->pl[r]);
+			cross3v(t, wl, rl);
+			for (int k = 0; k < 3; k++) {
+				Pl[k] = xl[k] + rl[k];
+				Pdl[k] = vl[k] + t[k];
+				d[k] = Pl[k] - Ph[k];
+				dd[k] = Pdl[k] - Pdh[k];
+			}
+			const V il = c->ilen[r], L = c->len[r];
+			for (int k = 0; k < 3; k++) {
+				c->jl[r][k] = d[k] * il;
+				c->jh[r][k] = -d[k] * il;
+			}
+			cross3v(t, rl, d);
+			for (int k = 0; k < 3; k++)
+				c->jl[r][3 + k] = t[k] * il;
+			cross3v(t, rh, d);
+			for (int k = 0; k < 3; k++)
+				c->jh[r][3 + k] = -t[k] * il;
+			V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 * il;
+			V pd = (d[0] * dd[0] + d[1] * dd[1] + d[2] * dd[2]) * il;
+			c->cr[r] = -pd * ih - b2 * ph;
+			for (int l = 0; l < MLS_LANES; l++) {
+				phi[ch * MLS_LANES + l][r] = ph[l];
+				phid[ch * MLS_LANES + l][r] = pd[l];
+			}
+		}
+	}
+	eng_drift *dr = &w->drift;
+	dr->pos_max = 0.0;
+	dr->vel_max = 0.0;
+	dr->worst_joint = -1;
+	for (int i = 0; i < st->nch * MLS_LANES; i++)
+		for (int r = 0; r < ng; r++) {
+			if (fabs(phi[i][r]) > dr->pos_max) {
+				dr->pos_max = fabs(phi[i][r]);
+				dr->worst_joint = st->joint[i][r];
+			}
+			if (fabs(phid[i][r]) > dr->vel_max)
+				dr->vel_max = fabs(phid[i][r]);
+		}
+}
+
+/* eng_joint_phi of constraint.c for the direct rows, lane by lane */
+static inline __attribute__((always_inline)) void
+star_phi(const eng_world *w, mls_star *st, double *viol, int *worst, const int ng)
+{
+	const eng_body *hb = &w->body[st->hub];
+	V Rh[3][3], xh[3], vh[3], wh[3];
+	hub_frame(hb, Rh, xh, vh, wh);
+	double v = 0.0;
+	int wj = -1;
+	for (int ch = 0; ch < st->nch; ch++) {
+		mls_star_chunk *c = &st->c[ch];
+		V Rl[3][3], xl[3], vl[3], wl[3];
+		leaf_frame(w, st, ch, Rl, xl, vl, wl);
+		for (int r = 0; r < ng; r++) {
+			V sp, sv, p[3], rh[3], rl[3], d[3];
+			slide_of(w, st, ch, r, 0.0, &sp, &sv);
+			for (int k = 0; k < 3; k++)
+				p[k] = c->ph[r][k] + sp * c->us[r][k];
+			mv3(rh, Rh, p);
+			mv3(rl, Rl, c->pl[r]);
+			for (int k = 0; k < 3; k++)
+				d[k] = (xl[k] + rl[k]) - (xh[k] + rh[k]);
+			const V L = c->len[r];
+			V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 / L;
+			c->cr[r] = -ph;
+			for (int l = 0; l < MLS_LANES; l++) {
+				double a = fabs(ph[l]);
+				if (!(a <= v)) {
+					v = a;
+					wj = st->joint[ch * MLS_LANES + l][r];
+				}
+			}
+		}
+	}
+	*viol = v;
+	*worst = wj;
+}
+
+MLS_CLONES void mls_star_rows(eng_world *w, mls_star *st)
+{
+	if (st->ng == 5)
+		star_rows(w, st, 5);
+	else
+		star_rows(w, st, st->ng);
+}
+
+MLS_CLONES void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst)
+{
+	if (st->ng == 5)
+		star_phi(w, st, viol, worst, 5);
+	else
+		star_phi(w, st, viol, worst, st->ng);
+}
+
+void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6])
+{
+	const int i = st->row_leaf[row], r = st->row_r[row];
+	const mls_star_chunk *c = &st->c[i / MLS_LANES];
+	const eng_joint *jt = &w->joint[st->joint[i][r]];
+	const int leaf = (on_b ? jt->b : jt->a) == st->leaf[i];
+	for (int k = 0; k < 6; k++)
+		j[k] = leaf ? c->jl[r][k][i % MLS_LANES] : c->jh[r][k][i % MLS_LANES];
 }

@@ -32,6 +32,11 @@ typedef struct mls_star_chunk {
 	mls_v4 ibinv[3][3];                     /* I_body^-1 (set at finalize) */
 	mls_v4 im, ma[6];                       /* 1/m, I_world^-1 (xx xy xz yy yz zz) */
 	mls_v4 u[6], z[MLS_STAR_ROWS];          /* solve: M^-1 Q, G^-1 (jl u - c) */
+	/* direct rows (all distance links, any sliding end on the hub) */
+	mls_v4 ph[MLS_STAR_ROWS][3], us[MLS_STAR_ROWS][3]; /* hub end, slide axis (hub axes) */
+	mls_v4 pl[MLS_STAR_ROWS][3];                       /* leaf end (leaf axes) */
+	mls_v4 len[MLS_STAR_ROWS], ilen[MLS_STAR_ROWS];
+	mls_v4 cr[MLS_STAR_ROWS]; /* the rows' right-hand side for the next solve */
 } mls_star_chunk;
 
 typedef struct mls_star {
@@ -46,6 +51,9 @@ typedef struct mls_star {
 	int row_off[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* its multiplier in the solve vector */
 	int leaf_a[MLS_STAR_LEAF][MLS_STAR_ROWS];  /* the leaf is the joint's body a */
 	int joint[MLS_STAR_LEAF][MLS_STAR_ROWS];   /* the row's joint */
+	int direct; /* rows computed here, in lanes (w->row is not filled) */
+	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
+	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
 	mls_star_chunk c[MLS_STAR_CH];
 	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
 	double kid[6];
@@ -54,7 +62,16 @@ typedef struct mls_star {
 /* Numeric factorisation for the step (rows in w->row, world inertia of the
  * hub in Iw_hub). 0, or a core error naming the singular constraint. */
 int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_err *e);
-/* x (the general path's node-vector layout) <- K^-1 x */
+/* x (the general path's node-vector layout) <- K^-1 x; with direct rows
+ * the rows' right-hand side comes from the chunks' cr, not from x. */
 void mls_star_solve(mls_star *st, double *x);
+/* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi;
+ * the largest |Phi|, |Phi'| into w->drift. */
+void mls_star_rows(eng_world *w, mls_star *st);
+/* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
+ * joint. */
+void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst);
+/* The Jacobian of global row `row` on body a (on_b = 0) or b, direct rows. */
+void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6]);
 
 #endif

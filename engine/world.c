@@ -702,8 +702,8 @@ void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_wo
 		eng_ode_joint_wrench(w, joint, on_b, f, t);
 	} else {
 		for (int r = 0; r < j->nrows; r++) {
-			const eng_row *row = &w->row[j->row0 + r];
-			const double *jj = on_b ? row->jb : row->ja;
+			double jj[6];
+			eng_mls_row_jacobian(w, j->row0 + r, on_b, jj);
 			double l = j->lambda[r];
 			for (int k = 0; k < 3; k++) {
 				f[k] -= jj[k] * l;
