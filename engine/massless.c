@@ -234,6 +234,7 @@ static void star_plan(eng_world *w, eng_mls *s)
 {
 	mls_star *st = &s->star;
 	st->on = 0;
+	memset(st->is_leaf, 0, sizeof st->is_leaf);
 	const int nleaf = w->nb - 1, ngroup = s->nn - w->nb;
 	if (w->def.general_solver || getenv("MLS_GEN") || nleaf < MLS_LANES || nleaf % MLS_LANES ||
 	    nleaf > MLS_STAR_LEAF || ngroup != nleaf)
@@ -265,6 +266,7 @@ static void star_plan(eng_world *w, eng_mls *s)
 				gn = &s->node[g];
 		CORE_ASSERT(gn);
 		st->leaf[i] = b;
+		st->is_leaf[b] = 1;
 		st->leaf_off[i] = s->node[s->body_node[b]].vec_off;
 		for (int r = 0; r < ng; r++) {
 			st->row[i][r] = gn->row[r];
@@ -944,7 +946,11 @@ int eng_mls_step(eng_world *w, core_err *e)
 		}
 	}
 	/* semi-implicit Euler */
+	if (direct)
+		mls_star_integrate(w, &s->star, x, 0);
 	for (int b = 0; b < w->nb; b++) {
+		if (direct && s->star.is_leaf[b])
+			continue;
 		eng_body *bd = &w->body[b];
 		const double *a = x + s->node[s->body_node[b]].vec_off;
 		double dth[3];
@@ -989,7 +995,11 @@ int eng_mls_step(eng_world *w, core_err *e)
 			if (!direct)
 				rhs_rows(w, x, 2);
 			solve(s, x);
+			if (direct)
+				mls_star_integrate(w, &s->star, x, 1);
 			for (int b = 0; b < w->nb; b++) {
+				if (direct && s->star.is_leaf[b])
+					continue;
 				eng_body *bd = &w->body[b];
 				const double *dq = x + s->node[s->body_node[b]].vec_off;
 				v3_add(bd->x, bd->x, dq);

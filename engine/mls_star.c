@@ -540,3 +540,98 @@ void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b,
 	for (int k = 0; k < 6; k++)
 		j[k] = leaf ? c->jl[r][k][i % MLS_LANES] : c->jh[r][k][i % MLS_LANES];
 }
+
+/* ---- integration of the leaves -------------------------------------------- */
+
+static inline __attribute__((always_inline)) void
+star_integrate(eng_world *w, const mls_star *st, const double *x, const int projection)
+{
+	const double h = w->def.dt_s, ih = 1.0 / h;
+	for (int ch = 0; ch < st->nch; ch++) {
+		const int i0 = ch * MLS_LANES;
+		eng_body *bd[MLS_LANES];
+		const double *a[MLS_LANES];
+		for (int l = 0; l < MLS_LANES; l++) {
+			bd[l] = &w->body[st->leaf[i0 + l]];
+			a[l] = x + st->leaf_off[i0 + l];
+		}
+		V A[6], P[3], Vl[3], W[3], q[4];
+		for (int k = 0; k < 6; k++)
+			A[k] = (V){a[0][k], a[1][k], a[2][k], a[3][k]};
+		for (int k = 0; k < 3; k++) {
+			P[k] = (V){bd[0]->x[k], bd[1]->x[k], bd[2]->x[k], bd[3]->x[k]};
+			Vl[k] = (V){bd[0]->v[k], bd[1]->v[k], bd[2]->v[k], bd[3]->v[k]};
+			W[k] = (V){bd[0]->w[k], bd[1]->w[k], bd[2]->w[k], bd[3]->w[k]};
+		}
+		for (int k = 0; k < 4; k++)
+			q[k] = (V){bd[0]->q[k], bd[1]->q[k], bd[2]->q[k], bd[3]->q[k]};
+		V dth[3];
+		if (!projection) { /* as eng_mls_step's loop for one body */
+			for (int k = 0; k < 3; k++) {
+				Vl[k] += h * A[k];
+				W[k] += h * A[3 + k];
+				P[k] += h * Vl[k];
+				dth[k] = W[k] * h;
+			}
+		} else {
+			for (int k = 0; k < 3; k++) {
+				P[k] = P[k] + A[k];
+				dth[k] = A[3 + k];
+			}
+		}
+		/* eng_quat_rotate: q <- normalise(q + (0, dth / 2) q) */
+		V p0 = splat(0.0), p1 = 0.5 * dth[0], p2 = 0.5 * dth[1], p3 = 0.5 * dth[2];
+		V d0 = p0 * q[0] - p1 * q[1] - p2 * q[2] - p3 * q[3];
+		V d1 = p0 * q[1] + p1 * q[0] + p2 * q[3] - p3 * q[2];
+		V d2 = p0 * q[2] - p1 * q[3] + p2 * q[0] + p3 * q[1];
+		V d3 = p0 * q[3] + p1 * q[2] - p2 * q[1] + p3 * q[0];
+		q[0] += d0;
+		q[1] += d1;
+		q[2] += d2;
+		q[3] += d3;
+		V n = splat(0.0);
+		for (int k = 0; k < 4; k++)
+			n += q[k] * q[k];
+		n = 1.0 / (V){sqrt(n[0]), sqrt(n[1]), sqrt(n[2]), sqrt(n[3])};
+		for (int k = 0; k < 4; k++)
+			q[k] *= n;
+		if (projection)
+			for (int k = 0; k < 3; k++) {
+				Vl[k] += ih * A[k];
+				W[k] += ih * A[3 + k];
+			}
+		/* eng_quat_to_rot */
+		V qw = q[0], qx = q[1], qy = q[2], qz = q[3], R[3][3];
+		R[0][0] = 1 - 2 * (qy * qy + qz * qz);
+		R[0][1] = 2 * (qx * qy - qw * qz);
+		R[0][2] = 2 * (qx * qz + qw * qy);
+		R[1][0] = 2 * (qx * qy + qw * qz);
+		R[1][1] = 1 - 2 * (qx * qx + qz * qz);
+		R[1][2] = 2 * (qy * qz - qw * qx);
+		R[2][0] = 2 * (qx * qz - qw * qy);
+		R[2][1] = 2 * (qy * qz + qw * qx);
+		R[2][2] = 1 - 2 * (qx * qx + qy * qy);
+		for (int l = 0; l < MLS_LANES; l++) {
+			eng_body *b = bd[l];
+			for (int k = 0; k < 3; k++) {
+				b->x[k] = P[k][l];
+				b->v[k] = Vl[k][l];
+				b->w[k] = W[k][l];
+			}
+			for (int k = 0; k < 4; k++)
+				b->q[k] = q[k][l];
+			for (int r = 0; r < 3; r++)
+				for (int c = 0; c < 3; c++)
+					b->R[r][c] = R[r][c][l];
+		}
+	}
+}
+
+MLS_CLONES void mls_star_integrate(eng_world *w, const mls_star *st, const double *x,
+                                   int projection)
+{
+	if (projection)
+		star_integrate(w, st, x, 1);
+	else
+		star_integrate(w, st, x, 0);
+}

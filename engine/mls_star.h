@@ -54,6 +54,7 @@ typedef struct mls_star {
 	int direct; /* rows computed here, in lanes (w->row is not filled) */
 	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
 	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
+	char is_leaf[ENG_MAX_BODIES];
 	mls_star_chunk c[MLS_STAR_CH];
 	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
 	double kid[6];
@@ -71,6 +72,10 @@ void mls_star_rows(eng_world *w, mls_star *st);
 /* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
  * joint. */
 void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst);
+/* Semi-implicit Euler of the leaves (projection = 0: v += h a, x += h v,
+ * q by h w; 1: the projection's dq, velocities by dq / h), from the solve
+ * vector x, in lanes; massless.c steps the hub. */
+void mls_star_integrate(eng_world *w, const mls_star *st, const double *x, int projection);
 /* The Jacobian of global row `row` on body a (on_b = 0) or b, direct rows. */
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6]);
 
