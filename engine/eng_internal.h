@@ -156,6 +156,11 @@ typedef struct eng_spring {
 	double length, force;
 } eng_spring;
 
+typedef struct eng_couple {
+	int a, b;
+	double k;
+} eng_couple;
+
 typedef struct eng_rotor {
 	char name[ENG_NAME_LEN];
 	int carrier;
@@ -186,12 +191,13 @@ struct eng_world {
 	int finalized;
 	double time_s;
 	long steps;
-	int nb, nj, ns, nr, nrot;
+	int nb, nj, ns, nr, nrot, ncp;
 	int nrows;
 	int drive_start; /* massless: driving rows evaluated at the start of the step */
 	eng_body body[ENG_MAX_BODIES];
 	eng_joint joint[ENG_MAX_JOINTS];
 	eng_spring spring[ENG_MAX_SPRINGS];
+	eng_couple couple[ENG_MAX_COUPLES];
 	eng_rotor rotor[ENG_MAX_ROTORS];
 	eng_row row[ENG_MAX_ROWS];
 	eng_drift drift;
@@ -213,6 +219,8 @@ void eng_joint_phi(const eng_world *w, const eng_joint *j, double *phi);
 void eng_measure_drift(const eng_world *w, eng_drift *out);
 /* Spring forces into the bodies (both engines) through eng_body_add_force_at. */
 void eng_springs_apply(eng_world *w);
+/* The couplings' forces into the springs' forces f[] from their lengths len[]. */
+void eng_couples_add(const eng_world *w, const double *len, double *f);
 /* Point of a body (body-fixed p, or world if ground) in world, and its velocity. */
 void eng_point_world(const eng_world *w, int body, const double p[3], double out[3]);
 void eng_point_vel(const eng_world *w, int body, const double pw[3], double out[3]);
@@ -222,6 +230,7 @@ int eng_mls_create(eng_world *w, core_err *e);
 void eng_mls_destroy(eng_world *w);
 int eng_mls_finalize(eng_world *w, core_err *e);
 int eng_mls_step(eng_world *w, core_err *e);
+void eng_mls_springs(eng_world *w);
 /* The Jacobian of constraint row `row` on the joint's body a (on_b = 0) or b,
  * as the last step formed it. */
 void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6]);

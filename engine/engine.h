@@ -34,6 +34,7 @@
 #define ENG_MAX_JOINTS  64
 #define ENG_MAX_ROWS    192 /* constraint equations (massless engine) */
 #define ENG_MAX_SPRINGS 32
+#define ENG_MAX_COUPLES 8
 #define ENG_MAX_ROTORS  8
 #define ENG_NAME_LEN    48
 #define ENG_GROUND      (-1) /* body index of the fixed world */
@@ -196,6 +197,12 @@ int eng_spring_add(eng_world *w, const eng_spring_def *def, core_err *e);
 double eng_spring_length_m(const eng_world *w, int spring);
 /* Force pushing the ends apart during the last step, N (+ compression). */
 double eng_spring_force_n(const eng_world *w, int spring);
+/* An anti-roll coupling of two springs (an anti-roll bar): the force
+ * k (c_a - c_b), with c = l0 - l each spring's compression, pushes spring a's
+ * ends apart and spring b's together along their lines, at their ends; no
+ * damping. It is not part of eng_spring_force_n. Returns its index. */
+int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness_n_m,
+                      core_err *e);
 
 /* ---- rotors (spinning wheels) ---------------------------------------- */
 /* A wheel carried by a body on a revolute bearing. ODE: its own body and a

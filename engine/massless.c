@@ -277,7 +277,8 @@ static void star_plan(eng_world *w, eng_mls *s)
 		const int ch = i / MLS_LANES, l = i % MLS_LANES;
 		for (int a = 0; a < 3; a++)
 			for (int c = 0; c < 3; c++)
-				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c];
+				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c],
+				st->c[ch].ib[a][c][l] = w->body[b].Ib[a][c];
 		i++;
 	}
 	/* direct rows: every row a distance link, a sliding end on the hub */
@@ -306,6 +307,32 @@ static void star_plan(eng_world *w, eng_mls *s)
 			st->row_leaf[st->row[i][r]] = (short)i;
 			st->row_r[st->row[i][r]] = (short)r;
 		}
+	}
+	/* springs in lanes: one per leaf, between it and the hub */
+	st->springs = w->ns == nleaf;
+	for (i = 0; i < nleaf && st->springs; i++) {
+		int found = -1, b = st->leaf[i];
+		for (int k = 0; k < w->ns; k++) {
+			const eng_spring *sp = &w->spring[k];
+			if ((sp->a == b && sp->b == hub) || (sp->b == b && sp->a == hub))
+				found = found < 0 ? k : -2;
+		}
+		if (found < 0) {
+			st->springs = 0;
+			break;
+		}
+		const eng_spring *sp = &w->spring[found];
+		mls_star_chunk *c = &st->c[i / MLS_LANES];
+		const int l = i % MLS_LANES;
+		st->spring_of[i] = found;
+		for (int k = 0; k < 3; k++) {
+			c->sph[k][l] = sp->a == hub ? sp->pa[k] : sp->pb[k];
+			c->spl[k][l] = sp->a == hub ? sp->pb[k] : sp->pa[k];
+		}
+		c->sk[l] = sp->k;
+		c->sc[l] = sp->c;
+		c->sl0[l] = sp->l0;
+		c->spre[l] = sp->preload;
 	}
 	st->nch = nleaf / MLS_LANES;
 	st->ng = ng;
@@ -633,7 +660,8 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 	double *F = s->F;
 	if (s->star.on) {
 		for (int b = 0; b < w->nb; b++)
-			eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+			if (!s->star.direct || !s->star.is_leaf[b])
+				eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
 		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
 	}
 	memset(F, 0, (size_t)s->nf * sizeof *F);
@@ -881,6 +909,17 @@ static int fail_diverged(eng_world *w, core_err *e, int worst, double viol)
 	                   viol, w->def.max_violation);
 }
 
+/* The force elements (springs with their couplings): in the star's lanes
+ * when it holds them all. */
+void eng_mls_springs(eng_world *w)
+{
+	const mls_star *st = &w->mls->star;
+	if (st->on && st->springs)
+		mls_star_springs(w, st);
+	else
+		eng_springs_apply(w);
+}
+
 int eng_mls_step(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
@@ -925,7 +964,11 @@ int eng_mls_step(eng_world *w, core_err *e)
 		return rc;
 	}
 	/* accelerations and multipliers: seed 000 eq. 2 */
+	if (direct)
+		mls_star_body_rhs(w, &s->star, x);
 	for (int b = 0; b < w->nb; b++) {
+		if (direct && s->star.is_leaf[b])
+			continue;
 		eng_body *bd = &w->body[b];
 		double *q = x + s->node[s->body_node[b]].vec_off, Iww[3], g[3];
 		m3_mul_v(Iww, s->Iw[b], bd->w); /* I_world as factor() formed it */

@@ -635,3 +635,108 @@ MLS_CLONES void mls_star_integrate(eng_world *w, const mls_star *st, const doubl
 	else
 		star_integrate(w, st, x, 0);
 }
+
+/* ---- the leaves' forces ----------------------------------------------------- */
+
+static inline __attribute__((always_inline)) void star_body_rhs(const eng_world *w,
+                                                                const mls_star *st, double *x)
+{
+	const double *g = w->def.gravity_m_s2;
+	for (int ch = 0; ch < st->nch; ch++) {
+		const mls_star_chunk *c = &st->c[ch];
+		V R[3][3], xl[3], vl[3], om[3], u[3], t[3], Iw[3], gy[3];
+		leaf_frame(w, st, ch, R, xl, vl, om);
+		/* I_world w = R I_body R^T w */
+		for (int a = 0; a < 3; a++)
+			u[a] = R[0][a] * om[0] + R[1][a] * om[1] + R[2][a] * om[2];
+		for (int a = 0; a < 3; a++)
+			t[a] = c->ib[a][0] * u[0] + c->ib[a][1] * u[1] + c->ib[a][2] * u[2];
+		mv3(Iw, R, t);
+		cross3v(gy, om, Iw);
+		for (int l = 0; l < MLS_LANES; l++) {
+			const int i = ch * MLS_LANES + l;
+			const eng_body *bd = &w->body[st->leaf[i]];
+			double *q = x + st->leaf_off[i];
+			for (int k = 0; k < 3; k++) {
+				q[k] = bd->f[k] + bd->m * g[k];
+				q[3 + k] = bd->t[k] - gy[k][l];
+			}
+		}
+	}
+}
+
+MLS_CLONES void mls_star_body_rhs(const eng_world *w, const mls_star *st, double *x)
+{
+	star_body_rhs(w, st, x);
+}
+
+/* ---- springs ------------------------------------------------------------------ */
+
+/* eng_springs_apply of world.c in lanes: with e the unit vector from the hub
+ * end to the leaf end, the spring force F (+ apart) acts as F e on the leaf
+ * and -F e on the hub, whichever end is the spring's body a. */
+static inline __attribute__((always_inline)) void star_springs(eng_world *w, const mls_star *st)
+{
+	eng_body *hb = &w->body[st->hub];
+	V Rh[3][3], xh[3], vh[3], wh[3];
+	hub_frame(hb, Rh, xh, vh, wh);
+	double len[ENG_MAX_SPRINGS], F[ENG_MAX_SPRINGS];
+	V E[MLS_STAR_CH][3], RH[MLS_STAR_CH][3], RL[MLS_STAR_CH][3];
+	for (int ch = 0; ch < st->nch; ch++) {
+		const mls_star_chunk *c = &st->c[ch];
+		V Rl[3][3], xl[3], vl[3], wl[3], t[3], d[3], dv[3];
+		leaf_frame(w, st, ch, Rl, xl, vl, wl);
+		mv3(RH[ch], Rh, c->sph);
+		mv3(RL[ch], Rl, c->spl);
+		cross3v(t, wh, RH[ch]);
+		V th[3] = {t[0], t[1], t[2]};
+		cross3v(t, wl, RL[ch]);
+		for (int k = 0; k < 3; k++) {
+			d[k] = (xl[k] + RL[ch][k]) - (xh[k] + RH[ch][k]);
+			dv[k] = (vl[k] + t[k]) - (vh[k] + th[k]);
+		}
+		V l = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+		l = (V){sqrt(l[0]), sqrt(l[1]), sqrt(l[2]), sqrt(l[3])};
+		V il = 1.0 / l;
+		for (int k = 0; k < 3; k++)
+			E[ch][k] = d[k] * il;
+		V ld = dv[0] * E[ch][0] + dv[1] * E[ch][1] + dv[2] * E[ch][2];
+		V f = c->sk * (c->sl0 - l) + c->spre - c->sc * ld;
+		for (int ln = 0; ln < MLS_LANES; ln++) {
+			const int s = st->spring_of[ch * MLS_LANES + ln];
+			w->spring[s].length = len[s] = l[ln];
+			w->spring[s].force = F[s] = f[ln];
+		}
+	}
+	eng_couples_add(w, len, F);
+	double fh[3] = {0, 0, 0}, th[3] = {0, 0, 0};
+	for (int ch = 0; ch < st->nch; ch++) {
+		V f = {F[st->spring_of[ch * MLS_LANES]], F[st->spring_of[ch * MLS_LANES + 1]],
+		       F[st->spring_of[ch * MLS_LANES + 2]], F[st->spring_of[ch * MLS_LANES + 3]]};
+		V fl[3], tl[3], tq[3];
+		for (int k = 0; k < 3; k++)
+			fl[k] = E[ch][k] * f;
+		cross3v(tl, RL[ch], fl);
+		cross3v(tq, RH[ch], fl); /* the hub's, negated below */
+		for (int ln = 0; ln < MLS_LANES; ln++) {
+			eng_body *b = &w->body[st->leaf[ch * MLS_LANES + ln]];
+			for (int k = 0; k < 3; k++) {
+				b->f[k] += fl[k][ln];
+				b->t[k] += tl[k][ln];
+			}
+		}
+		for (int k = 0; k < 3; k++) {
+			fh[k] += hsum(fl[k]);
+			th[k] += hsum(tq[k]);
+		}
+	}
+	for (int k = 0; k < 3; k++) {
+		hb->f[k] -= fh[k];
+		hb->t[k] -= th[k];
+	}
+}
+
+MLS_CLONES void mls_star_springs(eng_world *w, const mls_star *st)
+{
+	star_springs(w, st);
+}

@@ -29,7 +29,7 @@ typedef struct mls_star_chunk {
 	mls_v4 l[MLS_STAR_ROWS][MLS_STAR_ROWS]; /* G = jl M^-1 jl^T = L diag(d) L^T */
 	mls_v4 id[MLS_STAR_ROWS];               /* 1 / d */
 	mls_v4 x[MLS_STAR_ROWS][6];             /* G^-1 jh */
-	mls_v4 ibinv[3][3];                     /* I_body^-1 (set at finalize) */
+	mls_v4 ibinv[3][3], ib[3][3];           /* I_body^-1, I_body (set at finalize) */
 	mls_v4 im, ma[6];                       /* 1/m, I_world^-1 (xx xy xz yy yz zz) */
 	mls_v4 u[6], z[MLS_STAR_ROWS];          /* solve: M^-1 Q, G^-1 (jl u - c) */
 	/* direct rows (all distance links, any sliding end on the hub) */
@@ -37,6 +37,8 @@ typedef struct mls_star_chunk {
 	mls_v4 pl[MLS_STAR_ROWS][3];                       /* leaf end (leaf axes) */
 	mls_v4 len[MLS_STAR_ROWS], ilen[MLS_STAR_ROWS];
 	mls_v4 cr[MLS_STAR_ROWS]; /* the rows' right-hand side for the next solve */
+	/* springs: one per leaf, hub end and leaf end (body axes) */
+	mls_v4 sph[3], spl[3], sk, sc, sl0, spre;
 } mls_star_chunk;
 
 typedef struct mls_star {
@@ -55,6 +57,8 @@ typedef struct mls_star {
 	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
 	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
 	char is_leaf[ENG_MAX_BODIES];
+	int springs;                   /* every spring joins the hub and one leaf, in lanes */
+	int spring_of[MLS_STAR_LEAF]; /* the leaf's spring */
 	mls_star_chunk c[MLS_STAR_CH];
 	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
 	double kid[6];
@@ -72,6 +76,10 @@ void mls_star_rows(eng_world *w, mls_star *st);
 /* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
  * joint. */
 void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst);
+/* eng_springs_apply (with the couplings) for the springs in lanes. */
+void mls_star_springs(eng_world *w, const mls_star *st);
+/* The leaves' generalised forces into x: f + m g and t - w x I_world w. */
+void mls_star_body_rhs(const eng_world *w, const mls_star *st, double *x);
 /* Semi-implicit Euler of the leaves (projection = 0: v += h a, x += h v,
  * q by h w; 1: the projection's dq, velocities by dq / h), from the solve
  * vector x, in lanes; massless.c steps the hub. */

@@ -729,29 +729,70 @@ void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_wo
 
 /* ---- springs --------------------------------------------------------- */
 
+/* The anti-roll couplings' forces, added to the springs' own (f[]). */
+void eng_couples_add(const eng_world *w, const double *len, double *f)
+{
+	for (int i = 0; i < w->ncp; i++) {
+		const eng_couple *c = &w->couple[i];
+		double ca = w->spring[c->a].l0 - len[c->a], cb = w->spring[c->b].l0 - len[c->b];
+		double F = c->k * (ca - cb);
+		f[c->a] += F;
+		f[c->b] -= F;
+	}
+}
+
 void eng_springs_apply(eng_world *w)
 {
+	double pa[ENG_MAX_SPRINGS][3], pb[ENG_MAX_SPRINGS][3], e[ENG_MAX_SPRINGS][3];
+	double len[ENG_MAX_SPRINGS], F[ENG_MAX_SPRINGS];
 	for (int i = 0; i < w->ns; i++) {
 		eng_spring *s = &w->spring[i];
-		double pa[3], pb[3], d[3], va[3], vb[3], dv[3], f[3];
-		eng_point_world(w, s->a, s->pa, pa);
-		eng_point_world(w, s->b, s->pb, pb);
-		v3_sub(d, pb, pa);
+		double d[3], va[3], vb[3], dv[3];
+		eng_point_world(w, s->a, s->pa, pa[i]);
+		eng_point_world(w, s->b, s->pb, pb[i]);
+		v3_sub(d, pb[i], pa[i]);
 		double l = v3_norm(d);
-		eng_point_vel(w, s->a, pa, va);
-		eng_point_vel(w, s->b, pb, vb);
+		eng_point_vel(w, s->a, pa[i], va);
+		eng_point_vel(w, s->b, pb[i], vb);
 		v3_sub(dv, vb, va);
-		v3_scale(d, d, 1.0 / l);
-		double ldot = v3_dot(dv, d);
+		v3_scale(e[i], d, 1.0 / l);
+		double ldot = v3_dot(dv, e[i]);
 		/* + pushes the ends apart */
-		double F = s->k * (s->l0 - l) + s->preload - s->c * ldot;
 		s->length = l;
-		s->force = F;
-		v3_scale(f, d, F);
-		eng_body_add_force_at(w, s->b, f, pb);
-		v3_scale(f, d, -F);
-		eng_body_add_force_at(w, s->a, f, pa);
+		s->force = s->k * (s->l0 - l) + s->preload - s->c * ldot;
+		len[i] = l;
+		F[i] = s->force;
 	}
+	eng_couples_add(w, len, F);
+	for (int i = 0; i < w->ns; i++) {
+		const eng_spring *s = &w->spring[i];
+		double f[3];
+		v3_scale(f, e[i], F[i]);
+		eng_body_add_force_at(w, s->b, f, pb[i]);
+		v3_scale(f, e[i], -F[i]);
+		eng_body_add_force_at(w, s->a, f, pa[i]);
+	}
+}
+
+int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness_n_m,
+                      core_err *e)
+{
+	if (w->finalized)
+		return core_errorf(e, CORE_EINVAL, "engine: spring coupling added after the first step");
+	if (w->ncp >= ENG_MAX_COUPLES)
+		return core_errorf(e, CORE_ERANGE, "engine: more than ENG_MAX_COUPLES=%d",
+		                   ENG_MAX_COUPLES);
+	if (spring_a < 0 || spring_a >= w->ns || spring_b < 0 || spring_b >= w->ns ||
+	    spring_a == spring_b)
+		return core_errorf(e, CORE_EINVAL, "engine: spring coupling: bad springs %d, %d",
+		                   spring_a, spring_b);
+	if (!(stiffness_n_m >= 0.0) || !isfinite(stiffness_n_m))
+		return core_errorf(e, CORE_ERANGE,
+		                   "engine: spring coupling '%s'-'%s': stiffness %g N/m",
+		                   w->spring[spring_a].name, w->spring[spring_b].name,
+		                   stiffness_n_m);
+	w->couple[w->ncp] = (eng_couple){spring_a, spring_b, stiffness_n_m};
+	return w->ncp++;
 }
 
 double eng_spring_length_m(const eng_world *w, int spring)
@@ -791,7 +832,10 @@ int eng_world_step(eng_world *w, core_err *e)
 		if (r < 0)
 			return r;
 	}
-	eng_springs_apply(w);
+	if (w->kind == ENG_ODE)
+		eng_springs_apply(w);
+	else
+		eng_mls_springs(w);
 	int r = w->kind == ENG_ODE ? eng_ode_step(w, e) : eng_mls_step(w, e);
 	if (r < 0)
 		return r;

@@ -70,7 +70,6 @@ struct veh_mb {
 	int rack_joint;
 	int tie_joint[4]; /* side a: the tie rod's inner end (rack or chassis) */
 	int spring[4];
-	double spring_l0[4];
 	double spring_pc[4][3], spring_pu[4][3]; /* mounts, body-fixed */
 	double wc_chassis[4][3];                 /* design wheel centre, chassis axes */
 	double spring_static_n[4];
@@ -777,8 +776,12 @@ static int build(veh_mb *mb, core_err *e)
 		sp.stiffness_n_m = c->spring_stiffness_n_m;
 		sp.damping_n_s_m = c->damper_n_s_m;
 		sp.preload_n = mb->spring_static_n[w];
-		mb->spring_l0[w] = dist3(c->spring_chassis_m, c->spring_upright_m);
 		TRY(mb->spring[w] = eng_spring_add(mb->w, &sp, e));
+		/* anti-roll bar: k (s_left - s_right) along the spring lines, the
+		 * left spring pushed apart (with the right one, built next) */
+		if ((w & 1) && mb->def.arb_n_m[w / 2] != 0.0)
+			TRY(eng_spring_couple(mb->w, mb->spring[w - 1], mb->spring[w],
+			                      mb->def.arb_n_m[w / 2], e));
 		/* the wheel */
 		eng_rotor_def ro = eng_default_rotor_def();
 		snprintf(name, sizeof name, "wheel_%s", cn);
@@ -1090,43 +1093,8 @@ void veh_mb_apply_wheel_torque(veh_mb *mb, int wheel, double drive_nm)
 	eng_rotor_add_drive_torque(mb->w, mb->rotor[wheel], drive_nm);
 }
 
-/* spring compression from design and the chassis-to-upright unit vector */
-static double spring_state(const veh_mb *mb, int w, double pc[3], double pu[3], double e[3])
-{
-	eng_body_local_to_world(mb->w, mb->chassis, mb->spring_pc[w], pc);
-	eng_body_local_to_world(mb->w, mb->upright[w], mb->spring_pu[w], pu);
-	sub3(e, pu, pc);
-	double l = norm3(e);
-	for (int k = 0; k < 3; k++)
-		e[k] /= l;
-	return mb->spring_l0[w] - l;
-}
-
 int veh_mb_step(veh_mb *mb, core_err *e)
 {
-	/* anti-roll bars: k (s_left - s_right) along the spring lines */
-	for (int axle = 0; axle < 2; axle++) {
-		double k = mb->def.arb_n_m[axle];
-		if (k == 0.0)
-			continue;
-		int wl = 2 * axle, wr = 2 * axle + 1;
-		double pcl[3], pul[3], el[3], pcr[3], pur[3], er[3], f[3];
-		double sl = spring_state(mb, wl, pcl, pul, el);
-		double sr = spring_state(mb, wr, pcr, pur, er);
-		double F = k * (sl - sr); /* pushes the left spring apart */
-		for (int i = 0; i < 3; i++)
-			f[i] = F * el[i];
-		eng_body_add_force_at(mb->w, mb->upright[wl], f, pul);
-		for (int i = 0; i < 3; i++)
-			f[i] = -F * el[i];
-		eng_body_add_force_at(mb->w, mb->chassis, f, pcl);
-		for (int i = 0; i < 3; i++)
-			f[i] = -F * er[i];
-		eng_body_add_force_at(mb->w, mb->upright[wr], f, pur);
-		for (int i = 0; i < 3; i++)
-			f[i] = F * er[i];
-		eng_body_add_force_at(mb->w, mb->chassis, f, pcr);
-	}
 	return eng_world_step(mb->w, e);
 }
 
