@@ -252,6 +252,7 @@ typedef struct eng_info {
 	int coordinates;     /* 6 per body (+1 per rotor on massless) */
 	int dae_size;        /* size of the system of seed 000 eq. 2: coordinates + constraints */
 	int factor_nonzeros; /* massless: entries in the block factor, ODE: 0 */
+	int star;            /* massless: the star path solves it (known from the first step) */
 } eng_info;
 
 void eng_world_info(const eng_world *w, eng_info *out);

@@ -236,7 +236,7 @@ static void star_plan(eng_world *w, eng_mls *s)
 	st->on = 0;
 	memset(st->is_leaf, 0, sizeof st->is_leaf);
 	const int nleaf = w->nb - 1, ngroup = s->nn - w->nb;
-	if (w->def.general_solver || getenv("MLS_GEN") || nleaf < MLS_LANES || nleaf % MLS_LANES ||
+	if (w->def.general_solver || nleaf < MLS_LANES || nleaf % MLS_LANES ||
 	    nleaf > MLS_STAR_LEAF || ngroup != nleaf)
 		return;
 	int cnt[ENG_MAX_BODIES] = {0}, ng = s->node[w->nb].n;
@@ -1083,6 +1083,11 @@ void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6])
 		return;
 	}
 	memcpy(j, on_b ? w->row[row].jb : w->row[row].ja, 6 * sizeof *j);
+}
+
+int eng_mls_star_on(const eng_world *w)
+{
+	return w->mls && w->mls->star.on;
 }
 
 int eng_mls_factor_size(const eng_world *w);

@@ -862,8 +862,10 @@ void eng_world_info(const eng_world *w, eng_info *out)
 		out->coordinates += w->nrot;
 	}
 	out->dae_size = out->coordinates + out->constraints;
-	if (w->kind == ENG_MASSLESS)
+	if (w->kind == ENG_MASSLESS) {
 		out->dae_size = 6 * w->nb + out->constraints; /* the KKT of eq. 2 */
+		out->star = eng_mls_star_on(w);
+	}
 }
 
 void eng_world_drift(eng_world *w, eng_drift *out)

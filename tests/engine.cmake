@@ -28,6 +28,9 @@ steerlab_add_test_program(test_engine
 		rack_inertia_matches_dynamics
 		vehicle_divergence_named_state_kept
 		vehicle_step_does_not_allocate
+		star_path_matches_general
+		star_singular_constraint_named
+		spring_couple_statics
 )
 target_include_directories(test_engine PRIVATE ${CMAKE_SOURCE_DIR}/vehicle)
 # count allocations: nothing may allocate while stepping

@@ -981,6 +981,249 @@ static int vehicle_step_does_not_allocate(void)
 	return 0;
 }
 
+
+/* ---- the star path (engine/mls_star.c) ------------------------------------ */
+
+static void set3(double r[3], double x, double y, double z)
+{
+	r[0] = x;
+	r[1] = y;
+	r[2] = z;
+}
+
+/* A hub and four leaves, each leaf held by five distance links (a corner's
+ * wishbones and tie rod) and a spring-damper to the hub, two springs of an
+ * axle coupled (an anti-roll bar), one link of each front leaf sliding on
+ * the hub (a tie rod on the rack). dup >= 0: leaf dup's fifth link repeats
+ * its first (a redundant constraint). */
+static eng_world *star_world(int general, int dup, int *hub, int leaf[4])
+{
+	eng_world_def d = eng_default_world_def();
+	d.dt_s = 1e-3;
+	d.general_solver = general;
+	eng_world *w = NULL;
+	core_err e;
+	if (eng_world_create(&d, ENG_MASSLESS, &w, &e) < 0)
+		return NULL;
+	eng_body_def b = eng_default_body_def();
+	b.name = "hub";
+	b.mass_kg = 900.0;
+	b.inertia_kg_m2[0][0] = 400.0;
+	b.inertia_kg_m2[1][1] = 1500.0;
+	b.inertia_kg_m2[2][2] = 1700.0;
+	b.inertia_kg_m2[0][2] = b.inertia_kg_m2[2][0] = 40.0;
+	*hub = eng_body_add(w, &b, &e);
+	/* link ends on the leaf (offsets from its centre) and directions inboard */
+	static const double off[5][3] = {{0.02, 0.0, -0.15}, {-0.03, 0.01, -0.14},
+	                                 {0.01, 0.02, 0.15},  {-0.02, 0.0, 0.16},
+	                                 {0.14, 0.03, -0.05}};
+	static const double dir[5][3] = {{0.35, -1.0, 0.05}, {-0.4, -1.0, 0.0},
+	                                 {0.3, -1.0, -0.1},  {-0.35, -1.0, 0.08},
+	                                 {0.05, -1.0, 0.02}};
+	int spring[4];
+	for (int c = 0; c < 4; c++) {
+		double sy = c & 1 ? -1.0 : 1.0, cx = c < 2 ? 1.3 : -1.4;
+		b.name = "leaf";
+		b.mass_kg = 30.0 + 3.0 * c;
+		memset(b.inertia_kg_m2, 0, sizeof b.inertia_kg_m2);
+		b.inertia_kg_m2[0][0] = 0.8;
+		b.inertia_kg_m2[1][1] = 1.1 + 0.1 * c;
+		b.inertia_kg_m2[2][2] = 0.7;
+		b.inertia_kg_m2[0][1] = b.inertia_kg_m2[1][0] = 0.05;
+		b.pos_m[0] = cx;
+		b.pos_m[1] = 0.75 * sy;
+		b.pos_m[2] = 0.0;
+		leaf[c] = eng_body_add(w, &b, &e);
+		for (int k = 0; k < 5; k++) {
+			int kk = k == 4 && c == dup ? 0 : k;
+			eng_joint_def j = eng_default_joint_def();
+			char nm[32];
+			snprintf(nm, sizeof nm, "link_%d_%d", c, k);
+			j.name = nm;
+			j.type = ENG_JOINT_DISTANCE;
+			j.body_a = c == 3 ? leaf[c] : *hub; /* either order */
+			j.body_b = c == 3 ? *hub : leaf[c];
+			double pl[3], ph[3];
+			for (int i = 0; i < 3; i++)
+				pl[i] = b.pos_m[i] + off[kk][i] * (i == 1 ? sy : 1.0);
+			for (int i = 0; i < 3; i++)
+				ph[i] = pl[i] + 0.4 * dir[kk][i] * (i == 1 ? sy : 1.0);
+			memcpy(c == 3 ? j.anchor_b_m : j.anchor_m, ph, sizeof ph);
+			memcpy(c == 3 ? j.anchor_m : j.anchor_b_m, pl, sizeof pl);
+			if (k == 4 && c < 2)
+				j.slide_axis[1] = 1.0;
+			if (eng_joint_add(w, &j, &e) < 0) {
+				printf("joint: %s\n", e.msg);
+				return NULL;
+			}
+		}
+		eng_spring_def sp = eng_default_spring_def();
+		sp.name = "spring";
+		sp.body_a = *hub;
+		sp.body_b = leaf[c];
+		set3(sp.point_a_m, b.pos_m[0], b.pos_m[1] - 0.2 * sy, 0.45);
+		set3(sp.point_b_m, b.pos_m[0], b.pos_m[1], 0.05);
+		sp.stiffness_n_m = 3e4;
+		sp.damping_n_s_m = 2e3;
+		sp.preload_n = 2500.0;
+		spring[c] = eng_spring_add(w, &sp, &e);
+	}
+	eng_spring_couple(w, spring[0], spring[1], 1.5e4, &e);
+	return w;
+}
+
+/* the state of every body, flattened */
+static void star_state(const eng_world *w, const int *ids, int n, double *out)
+{
+	for (int i = 0; i < n; i++) {
+		eng_body_state s;
+		eng_body_get_state(w, ids[i], &s);
+		memcpy(out + 12 * i, s.pos_m, 3 * sizeof(double));
+		memcpy(out + 12 * i + 3, s.vel_m_s, 3 * sizeof(double));
+		memcpy(out + 12 * i + 6, s.omega_rad_s, 3 * sizeof(double));
+		memcpy(out + 12 * i + 9, s.rot[0], 3 * sizeof(double));
+	}
+}
+
+/* The star path solves the same system as the general block elimination:
+ * 3 s of forced motion (gravity, rack travel, forces at the leaves, a
+ * moment on the hub) agree to round-off, multipliers included. */
+static int star_path_matches_general(void)
+{
+	eng_world *w[2];
+	int hub[2], leaf[2][4];
+	for (int g = 0; g < 2; g++)
+		ENSURE((w[g] = star_world(g, -1, &hub[g], leaf[g])));
+	double worst_x = 0.0, worst_l = 0.0, lmax = 0.0;
+	core_err e;
+	for (int n = 0; n < 3000; n++) {
+		double t = n * 1e-3, s = 0.02 * sin(2.0 * CORE_PI * 0.7 * t);
+		for (int g = 0; g < 2; g++) {
+			for (int c = 0; c < 2; c++)
+				eng_joint_set_slide(w[g], 5 * c + 4, s,
+				                    0.02 * 2.0 * CORE_PI * 0.7 * cos(2.0 * CORE_PI * 0.7 * t));
+			for (int c = 0; c < 4; c++) {
+				eng_body_state ls;
+				eng_body_get_state(w[g], leaf[g][c], &ls);
+				double f[3] = {300.0 * sin(3.0 * t + c), 800.0 * cos(2.0 * t + c),
+				               9000.0 + 500.0 * sin(5.0 * t)};
+				double at[3] = {ls.pos_m[0], ls.pos_m[1], ls.pos_m[2] - 0.3};
+				eng_body_add_force_at(w[g], leaf[g][c], f, at);
+			}
+			double m[3] = {200.0 * sin(t), 100.0, -150.0 * cos(t)};
+			eng_body_add_torque(w[g], hub[g], m);
+			ENSURE(eng_world_step(w[g], &e) == 0);
+		}
+		int ids[2][5];
+		double st[2][60];
+		for (int g = 0; g < 2; g++) {
+			ids[g][0] = hub[g];
+			memcpy(&ids[g][1], leaf[g], sizeof leaf[g]);
+			star_state(w[g], ids[g], 5, st[g]);
+		}
+		for (int i = 0; i < 60; i++)
+			worst_x = fmax(worst_x, fabs(st[0][i] - st[1][i]));
+		for (int j = 0; j < 20; j++) {
+			double f0[3], m0[3], f1[3], m1[3], at[3] = {0, 0, 0};
+			eng_joint_force(w[0], j, 1, at, f0, m0);
+			eng_joint_force(w[1], j, 1, at, f1, m1);
+			for (int k = 0; k < 3; k++) {
+				worst_l = fmax(worst_l, fabs(f0[k] - f1[k]));
+				lmax = fmax(lmax, fabs(f1[k]));
+			}
+		}
+	}
+	eng_info in[2];
+	for (int g = 0; g < 2; g++)
+		eng_world_info(w[g], &in[g]);
+	printf("star vs general over 3 s: state %.3g, link forces %.3g of %.3g N; star %d/%d\n",
+	       worst_x, worst_l, lmax, in[0].star, in[1].star);
+	ENSURE(in[0].star == 1 && in[1].star == 0);
+	ENSURE(lmax > 1000.0); /* the links carry load */
+	ENSURE(worst_x < 1e-9);
+	ENSURE(worst_l < 1e-7 * lmax);
+	for (int g = 0; g < 2; g++)
+		eng_world_destroy(w[g]);
+	return 0;
+}
+
+/* A redundant link in one corner of the star is named, as on the general
+ * path, and the state is kept. */
+static int star_singular_constraint_named(void)
+{
+	for (int g = 0; g < 2; g++) {
+		int hub, leaf[4];
+		eng_world *w = star_world(g, 2, &hub, leaf);
+		ENSURE(w);
+		eng_body_state before, after;
+		eng_body_get_state(w, leaf[2], &before);
+		core_err e;
+		ENSURE(eng_world_step(w, &e) == CORE_ENUM);
+		printf("%s: %s\n", g ? "general" : "star", e.msg);
+		ENSURE(strstr(e.msg, "singular constraint 'link_2_4'"));
+		eng_body_get_state(w, leaf[2], &after);
+		ENSURE(!memcmp(&before, &after, sizeof before));
+		eng_world_destroy(w);
+	}
+	return 0;
+}
+
+/* Two bobs on vertical springs to the ground, coupled by k_c (an anti-roll
+ * bar), a force F on the first: at rest, k x1 + k_c (x1 - x2) = F and
+ * k x2 - k_c (x1 - x2) = 0 beyond the sag of gravity, on both engines. */
+static int spring_couple_statics(void)
+{
+	const double k = 2e4, kc = 1e4, F = 500.0, m = 10.0;
+	for (int kind = 0; kind < 2; kind++) {
+		eng_world *w = world_new(kinds[kind], 1e-3);
+		ENSURE(w);
+		int b[2], s[2];
+		core_err e;
+		for (int i = 0; i < 2; i++) {
+			b[i] = add_bob(w, 2.0 * i, 0, 0, m, 0.1);
+			eng_joint_def j = eng_default_joint_def(); /* vertical slider: 1 DOF */
+			j.name = "guide";
+			j.type = ENG_JOINT_SLIDER;
+			j.body_b = b[i];
+			j.anchor_m[0] = 2.0 * i;
+			j.axis[2] = 1.0;
+			ENSURE(eng_joint_add(w, &j, &e) >= 0);
+			eng_spring_def sp = eng_default_spring_def();
+			sp.name = "spring";
+			sp.body_a = ENG_GROUND;
+			sp.body_b = b[i];
+			set3(sp.point_a_m, 2.0 * i, 0, -1.0);
+			set3(sp.point_b_m, 2.0 * i, 0, 0);
+			sp.stiffness_n_m = k;
+			sp.damping_n_s_m = 400.0;
+			s[i] = eng_spring_add(w, &sp, &e);
+			ENSURE(s[i] >= 0);
+		}
+		ENSURE(eng_spring_couple(w, s[0], s[1], kc, &e) >= 0);
+		ENSURE(eng_spring_couple(w, s[0], s[0], kc, &e) == CORE_EINVAL);
+		for (int n = 0; n < 4000; n++) {
+			double f[3] = {0, 0, F};
+			eng_body_add_force(w, b[0], f);
+			ENSURE(eng_world_step(w, &e) == 0);
+		}
+		/* the rise of each bob above the gravity sag */
+		double sag = m * CORE_G0 / k, x[2];
+		for (int i = 0; i < 2; i++) {
+			eng_body_state st;
+			eng_body_get_state(w, b[i], &st);
+			x[i] = st.pos_m[2] + sag;
+		}
+		double det = (k + kc) * (k + kc) - kc * kc;
+		double x1 = F * (k + kc) / det, x2 = F * kc / det;
+		printf("%s: x1 %.6f (%.6f), x2 %.6f (%.6f) m\n", eng_kind_name(kinds[kind]), x[0],
+		       x1, x[1], x2);
+		ENSURE_NEAR(x[0], x1, 2e-3 * x1);
+		ENSURE_NEAR(x[1], x2, 2e-3 * x2);
+		eng_world_destroy(w);
+	}
+	return 0;
+}
+
 static const test_case cases[] = {
         {"free_fall_matches_analytic", free_fall_matches_analytic},
         {"pendulum_matches_analytic", pendulum_matches_analytic},
@@ -1006,6 +1249,9 @@ static const test_case cases[] = {
         {"rack_inertia_matches_dynamics", rack_inertia_matches_dynamics},
         {"vehicle_divergence_named_state_kept", vehicle_divergence_named_state_kept},
         {"vehicle_step_does_not_allocate", vehicle_step_does_not_allocate},
+        {"star_path_matches_general", star_path_matches_general},
+        {"star_singular_constraint_named", star_singular_constraint_named},
+        {"spring_couple_statics", spring_couple_statics},
 };
 
 TEST_MAIN(cases)
