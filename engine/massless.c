@@ -36,8 +36,7 @@
  * pendulum swinging through 90 deg lost 6 % of its energy in 5 s that way;
  * with the SHAKE form it stays within 0.2 %.
  *
- * The largest |Phi| and |Phi'| at the start of each step are kept in
- * w->drift (eng_world_drift measures them anew on request).
+ * eng_world_drift measures the violation |Phi|, |Phi'| on request.
  *
  * Why not a dense solve. The KKT matrix of the vehicle is 50 x 50 (92 in
  * seed 000 Table 5); a dense LU costs n^3 / 3 flops, 10 us for n = 50 and
@@ -937,26 +936,12 @@ int eng_mls_step(eng_world *w, core_err *e)
 		v3_axpy(c->t, -r->Is * W, t);
 	}
 	const int direct = s->star.on && s->star.direct;
-	if (direct) { /* rows, right-hand side and drift in the star's lanes */
+	if (direct) { /* rows and their right-hand side in the star's lanes */
 		mls_star_rows(w, &s->star);
 	} else {
 		w->drive_start = 1;
 		rows_all(w);
 		w->drive_start = 0;
-		/* drift at the start of the step */
-		w->drift.pos_max = 0.0;
-		w->drift.vel_max = 0.0;
-		w->drift.worst_joint = -1;
-		for (int i = 0; i < w->nj; i++)
-			for (int r = 0; r < w->joint[i].nrows; r++) {
-				const eng_row *row = &w->row[w->joint[i].row0 + r];
-				if (fabs(row->phi) > w->drift.pos_max) {
-					w->drift.pos_max = fabs(row->phi);
-					w->drift.worst_joint = i;
-				}
-				if (fabs(row->phidot) > w->drift.vel_max)
-					w->drift.vel_max = fabs(row->phidot);
-			}
 	}
 	int rc = factor(w, e);
 	if (rc < 0) {

@@ -415,7 +415,6 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
 	V Rh[3][3], xh[3], vh[3], wh[3];
 	hub_frame(hb, Rh, xh, vh, wh);
-	double phi[MLS_STAR_LEAF][MLS_STAR_ROWS], phid[MLS_STAR_LEAF][MLS_STAR_ROWS];
 	for (int ch = 0; ch < st->nch; ch++) {
 		mls_star_chunk *c = &st->c[ch];
 		V Rl[3][3], xl[3], vl[3], wl[3];
@@ -456,25 +455,8 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 			V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 * il;
 			V pd = (d[0] * dd[0] + d[1] * dd[1] + d[2] * dd[2]) * il;
 			c->cr[r] = -pd * ih - b2 * ph;
-			for (int l = 0; l < MLS_LANES; l++) {
-				phi[ch * MLS_LANES + l][r] = ph[l];
-				phid[ch * MLS_LANES + l][r] = pd[l];
-			}
 		}
 	}
-	eng_drift *dr = &w->drift;
-	dr->pos_max = 0.0;
-	dr->vel_max = 0.0;
-	dr->worst_joint = -1;
-	for (int i = 0; i < st->nch * MLS_LANES; i++)
-		for (int r = 0; r < ng; r++) {
-			if (fabs(phi[i][r]) > dr->pos_max) {
-				dr->pos_max = fabs(phi[i][r]);
-				dr->worst_joint = st->joint[i][r];
-			}
-			if (fabs(phid[i][r]) > dr->vel_max)
-				dr->vel_max = fabs(phid[i][r]);
-		}
 }
 
 /* eng_joint_phi of constraint.c for the direct rows, lane by lane */

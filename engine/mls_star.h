@@ -70,8 +70,7 @@ int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_
 /* x (the general path's node-vector layout) <- K^-1 x; with direct rows
  * the rows' right-hand side comes from the chunks' cr, not from x. */
 void mls_star_solve(mls_star *st, double *x);
-/* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi;
- * the largest |Phi|, |Phi'| into w->drift. */
+/* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi. */
 void mls_star_rows(eng_world *w, mls_star *st);
 /* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
  * joint. */
