@@ -75,13 +75,17 @@ void steer_eps_derive(steer_system *s)
 	steer_cardan_derive(s);
 }
 
+/* The sub-step (after steer_prepare; the terms in s->fast.on, steer_private.h). Nothing
+ * is written to s before the new state is known finite. */
 int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 {
 	const steer_def *d = &s->def;
+	steer_fast *f = &s->fast;
+	const unsigned on = f->on;
 	const double dt = d->dt_s, tau = d->rack.gain_m_rad;
 	double th1 = s->q[0], th2 = s->q[1], th3 = s->q[2];
 	double w1 = s->qd[0], w2 = s->qd[1], w3 = s->qd[2];
-	const int angle = in->mode == STEER_DRIVE_ANGLE;
+	const int angle = f->mode == STEER_DRIVE_ANGLE;
 	if (angle) {
 		th1 = in->sw_angle_rad;
 		w1 = in->sw_rate_rad_s;
@@ -89,13 +93,18 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const double y = tau * th3, yd = tau * w3;
 
 	/* road feedback */
-	steer_wheel_step ws = {0.0, 0.0, 0.0};
+	steer_wheel_step ws;
+	ws.kingpin_nm = 0.0;
 	double f_rack;
-	if (in->feedback == STEER_FEEDBACK_KINGPIN) {
-		steer_wheel_forces(s, y, in, &ws);
+	const int kingpin = f->feedback == STEER_FEEDBACK_KINGPIN;
+	if (kingpin) {
+		ws.delta_rad = s->delta_rad;
+		ws.rate_rad_s = s->delta_rate_rad_s;
+		ws.z_kp = s->fr_kp.z;
+		ws.valid = s->delta_valid;
+		steer_wheel_forces(s, y, &ws);
 		f_rack = ws.rack_force_n;
 	} else {
-		s->delta_valid = 0;
 		f_rack = in->rack_force_n;
 	}
 
@@ -110,22 +119,33 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	}
 	const double t12 = s->k1 * (th1c - th2) + s->d1 * (w1c - w2);
 	const double t12w = cardan ? gear * t12 : t12; /* at the steering wheel */
-	double t23 = steer_torsion_bar_torque(d, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP), twist);
-	if (!STEER_OFF(s, STEER_FX_COLUMN_DAMPING))
-		t23 += d->torsion_bar.damping_nm_s_rad * (w2 - w3);
+	double t23 = steer_torsion_bar_fast(d, on & STEER_ON_STOP, twist);
+	if (on & STEER_ON_TB_DAMP)
+		t23 += f->c_tb * (w2 - w3);
 
 	/* friction at each DOF, eqs. 1-2 */
 	double tf1 = 0.0, tf2 = 0.0, tf3 = 0.0;
-	if (!STEER_OFF(s, STEER_FX_COLUMN_FRICTION))
-		tf1 = steer_lugre_step(&s->fr_col, w1, 0.0, dt);
-	if (!STEER_OFF(s, STEER_FX_PINION_FRICTION))
-		tf2 = steer_lugre_step(&s->fr_tb, w2, 0.0, dt);
-	if (!STEER_OFF(s, STEER_FX_RACK_FRICTION))
-		tf3 = tau * steer_lugre_step(&s->fr_rack, yd, f_rack, dt);
+	double z1 = s->fr_col.z, z2 = s->fr_tb.z, z3 = s->fr_rack.z;
+	if (on & STEER_ON_COL_FR) {
+		const steer_lugre_out o = steer_lugre_fast(&s->fr_col, z1, w1, dt);
+		tf1 = o.f;
+		z1 = o.z;
+	}
+	if (on & STEER_ON_TB_FR) {
+		const steer_lugre_out o = steer_lugre_fast(&s->fr_tb, z2, w2, dt);
+		tf2 = o.f;
+		z2 = o.z;
+	}
+	if (on & STEER_ON_RACK_FR) {
+		const steer_lugre_out o = steer_lugre_fast_load(&s->fr_rack, z3, yd, f_rack, dt);
+		tf3 = tau * o.f;
+		z3 = o.z;
+	}
 
 	/* the torque-and-angle sensor, eqs. 12-13, and the EPS, eq. 14 */
 	double theta_s, rate_s, tas;
-	if (d->layout == STEER_LAYOUT_ADDED_SENSOR) {
+	const double tbar = d->torsion_bar.stiffness_nm_rad * twist;
+	if (on & STEER_ON_ADDED_SENSOR) {
 		theta_s = th1;
 		rate_s = w1;
 		tas = s->k1 * (th1c - th2); /* eq. 13, corrected (see top) */
@@ -134,23 +154,23 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	} else {
 		theta_s = th2;
 		rate_s = w2;
-		tas = d->torsion_bar.stiffness_nm_rad * twist; /* eq. 12 */
+		tas = tbar; /* eq. 12 */
 	}
-	const double teps = steer_eps_control(
-	        s, theta_s, rate_s, tas, d->torsion_bar.stiffness_nm_rad * twist, in->speed_m_s);
+	steer_eps_ctl_state cs;
+	const double teps = steer_eps_control(s, theta_s, rate_s, tas, tbar, &cs);
 
 	double t3 = t23 + teps + tau * f_rack - tf3; /* eq. 5, row 3 */
-	if (!STEER_OFF(s, STEER_FX_RACK_DAMPING))
-		t3 -= d->rack.damping_n_s_m * tau * tau * w3;
-	const double a2 = (t12 - t23 - tf2) / s->j[1];
-	const double a3 = t3 / s->j[2];
+	if (on & STEER_ON_RACK_DAMP)
+		t3 -= f->c_rack * w3;
+	const double a2 = (t12 - t23 - tf2) * f->inv_j1;
+	const double a3 = t3 * f->inv_j2;
 	double a1, rim;
 	if (angle) {
-		a1 = (w1 - s->prev_sw_rate_rad_s) / dt;
+		a1 = (w1 - s->prev_sw_rate_rad_s) * f->inv_dt;
 		rim = s->j[0] * a1 + t12w + tf1;
 	} else {
 		rim = in->driver_torque_nm;
-		a1 = (rim - t12w - tf1) / s->j[0];
+		a1 = (rim - t12w - tf1) * f->inv_j0;
 	}
 
 	/* semi-implicit Euler */
@@ -162,17 +182,15 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 		th1 += w1 * dt;
 	th2 += w2 * dt;
 	th3 += w3 * dt;
-	double dr = s->delta_rate_rad_s, de = s->delta_rad;
-	if (in->feedback == STEER_FEEDBACK_KINGPIN) {
-		dr += ws.delta_acc * dt;
-		de += dr * dt;
+	double dr, de;
+	if (kingpin) {
+		dr = ws.rate_rad_s + ws.delta_acc * dt;
+		de = ws.delta_rad + dr * dt;
 	} else {
-		de = tau * th3 / d->kingpin.arm_m;
-		dr = tau * w3 / d->kingpin.arm_m;
+		de = tau * th3 * f->inv_arm;
+		dr = tau * w3 * f->inv_arm;
 	}
-	if (CORE_NEVER(!isfinite(th1) || !isfinite(th2) || !isfinite(th3) || !isfinite(w1) ||
-	               !isfinite(w2) || !isfinite(w3) || !isfinite(de) || !isfinite(dr) ||
-	               !isfinite(rim) || !isfinite(teps)))
+	if (CORE_NEVER(!steer_all_finite10(th1, th2, th3, w1, w2, w3, de, dr, rim, teps)))
 		return CORE_ENUM;
 	s->q[0] = th1;
 	s->q[1] = th2;
@@ -182,7 +200,16 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	s->qd[2] = w3;
 	s->delta_rad = de;
 	s->delta_rate_rad_s = dr;
+	s->delta_valid = kingpin; /* rack-force feedback: the wheel DOF follows the rack */
+	if (kingpin)
+		s->fr_kp.z = ws.z_kp;
 	s->prev_sw_rate_rad_s = w1;
+	s->fr_col.z = z1;
+	s->fr_tb.z = z2;
+	s->fr_rack.z = z3;
+	s->fr_comp.z = cs.z_comp;
+	s->comp_tas_prev_nm = cs.comp_tas_prev_nm;
+	s->comp_rate_nm_s = cs.comp_rate_nm_s;
 
 	out->sw_angle_rad = th1;
 	out->sw_rate_rad_s = w1;

@@ -51,50 +51,73 @@
 #include <math.h>
 
 /* The speed enters the boost and return tables as their y axis and the damping through
- * its speed scale; the vehicle holds the speed over its 10 sub-steps, so these are found
- * once per speed (the same bits as evaluating them each time: core_lut2_eval_seg). The
- * tables are the system's own copy (s->def), fixed after steer_init, which zeroes the
- * cache. */
-static void speed_parts(steer_system *s, double speed_m_s)
+ * its speed scale; the vehicle holds the speed over its 10 sub-steps, so steer_prepare
+ * forms, once per speed, the two tables' rows at that speed as 1-D tables (the bilinear
+ * blend in y done once: core_lut2_eval's values to rounding, the boost already times its
+ * gain) and the damping's scale times its gain. The tables are the system's own copy
+ * (s->def), fixed after steer_init, which zeroes ctl_speed_ok. */
+static void row_at(const core_lut2 *t, const core_lut_seg *sy, double scale, steer_table *row)
+{
+	const int nx = t->nx, iy = sy->i, iy1 = t->ny > 1 ? iy + 1 : iy;
+	const double fy = sy->f;
+	double y[CORE_LUT_MAX];
+	for (int i = 0; i < nx; i++) {
+		const double a = t->z[iy * nx + i], b = t->z[iy1 * nx + i];
+		y[i] = fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy;
+	}
+	steer_table_set(row, t->x, y, nx, scale, 1);
+}
+
+void steer_eps_speed_parts(steer_system *s, double speed_m_s)
 {
 	if (s->ctl_speed_ok && speed_m_s == s->ctl_speed_m_s)
 		return;
 	const steer_def *d = &s->def;
-	core_lut2_y_segment(&d->assist.boost_nm, speed_m_s, &s->ctl_boost_seg);
-	core_lut2_y_segment(&d->active_return.target_rad_s, speed_m_s, &s->ctl_return_seg);
-	s->ctl_damping_scale = core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
+	steer_fast *f = &s->fast;
+	core_lut_seg sy;
+	core_lut2_y_segment(&d->assist.boost_nm, speed_m_s, &sy);
+	row_at(&d->assist.boost_nm, &sy, d->assist.gain, &f->boost);
+	core_lut2_y_segment(&d->active_return.target_rad_s, speed_m_s, &sy);
+	row_at(&d->active_return.target_rad_s, &sy, 1.0, &f->ret);
+	f->damping_scale =
+	        d->active_damping.gain * core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
 	s->ctl_speed_m_s = speed_m_s;
 	s->ctl_speed_ok = !isnan(speed_m_s);
 }
 
 double steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm,
-                         double tbar_nm, double speed_m_s)
+                         double tbar_nm, steer_eps_ctl_state *st)
 {
 	const steer_def *d = &s->def;
+	steer_fast *f = &s->fast;
+	const unsigned on = f->on;
 	double t = 0.0;
-	speed_parts(s, speed_m_s);
 	double tas_pa = tas_nm; /* the TAS torque the boost table sees */
-	if (!STEER_OFF(s, STEER_FX_ASSIST_COMPENSATOR)) {
-		s->comp_rate_nm_s =
+	st->comp_tas_prev_nm = s->comp_tas_prev_nm;
+	st->comp_rate_nm_s = s->comp_rate_nm_s;
+	st->z_comp = s->fr_comp.z;
+	if (on & STEER_ON_COMP) {
+		st->comp_rate_nm_s =
 		        s->comp_a * s->comp_rate_nm_s + s->comp_b * (tbar_nm - s->comp_tas_prev_nm);
-		s->comp_tas_prev_nm = tbar_nm;
-		if (s->comp_c != 0.0)
-			tas_pa = tas_nm + s->comp_c * s->comp_rate_nm_s; /* C(s) T_TAS, see top */
+		st->comp_tas_prev_nm = tbar_nm;
+		if (on & STEER_ON_COMP_LEAD)
+			tas_pa = tas_nm + s->comp_c * st->comp_rate_nm_s; /* C(s) T_TAS, see top */
 	}
-	if (!STEER_OFF(s, STEER_FX_POWER_ASSIST))
-		t += d->assist.gain *
-		     core_lut2_eval_seg(&d->assist.boost_nm, tas_pa, &s->ctl_boost_seg);
-	if (!STEER_OFF(s, STEER_FX_ACTIVE_RETURN)) {
-		double target = core_lut2_eval_seg(&d->active_return.target_rad_s, theta_s,
-		                                   &s->ctl_return_seg);
+	if (on & STEER_ON_ASSIST)
+		t += steer_table_eval(&f->boost, tas_pa); /* eq. 15, times assist.gain */
+	if (on & STEER_ON_RETURN) {
+		double target = steer_table_eval(&f->ret, theta_s);
 		t += (target - rate_s) * d->active_return.gain_nm_s_rad *
-		     core_lut1_eval(&d->active_return.fade, fabs(tas_nm)); /* eq. 16 */
+		     steer_table_eval(&f->fade, fabs(tas_nm)); /* eq. 16 */
 	}
-	if (!STEER_OFF(s, STEER_FX_ACTIVE_DAMPING))
-		t += d->active_damping.gain * core_lut1_eval(&d->active_damping.torque_nm, rate_s) *
-		     s->ctl_damping_scale;
-	if (!STEER_OFF(s, STEER_FX_FRICTION_COMP))
-		t += d->friction_comp.gain * steer_lugre_step(&s->fr_comp, rate_s, 0.0, d->dt_s);
+	if (on & STEER_ON_ADAMP)
+		t += steer_table_eval(&f->damping, rate_s) * f->damping_scale;
+	if (on & STEER_ON_FCOMP) {
+		const steer_lugre_out o =
+		        steer_lugre_fast(&s->fr_comp, s->fr_comp.z, rate_s, d->dt_s);
+		t += d->friction_comp.gain * o.f;
+		st->z_comp = o.z;
+	}
 	const double lim = d->motor.max_torque_nm;
 	if (t > lim)
 		t = lim;

@@ -42,32 +42,40 @@ void steer_hps_derive(steer_system *s)
 	steer_cardan_derive(s);
 }
 
+/* The sub-step (after steer_prepare; the terms in s->fast.on, steer_private.h). Nothing
+ * is written to s before the new state is known finite. */
 int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 {
 	const steer_def *d = &s->def;
+	steer_fast *f = &s->fast;
+	const unsigned on = f->on;
 	const double dt = d->dt_s, rp = d->rack.gain_m_rad;
 	const double ksc = s->k1, bsc = s->d1;
 	double th = s->q[0], sp = s->q[1], y = s->q[2];
 	double w = s->qd[0], yd = s->qd[2];
-	const int angle = in->mode == STEER_DRIVE_ANGLE;
+	const int angle = f->mode == STEER_DRIVE_ANGLE;
 	if (angle) {
 		th = in->sw_angle_rad;
 		w = in->sw_rate_rad_s;
 	}
 
-	steer_wheel_step ws = {0.0, 0.0, 0.0};
+	steer_wheel_step ws;
+	ws.kingpin_nm = 0.0;
 	double f_rack;
-	if (in->feedback == STEER_FEEDBACK_KINGPIN) {
-		steer_wheel_forces(s, y, in, &ws);
+	const int kingpin = f->feedback == STEER_FEEDBACK_KINGPIN;
+	if (kingpin) {
+		ws.delta_rad = s->delta_rad;
+		ws.rate_rad_s = s->delta_rate_rad_s;
+		ws.z_kp = s->fr_kp.z;
+		ws.valid = s->delta_valid;
+		steer_wheel_forces(s, y, &ws);
 		f_rack = ws.rack_force_n;
 	} else {
-		s->delta_valid = 0;
 		f_rack = in->rack_force_n;
 	}
 
-	const double twist = sp - y / rp;
-	const double tt =
-	        steer_torsion_bar_torque(d, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP), twist);
+	const double twist = sp - y * f->inv_gain;
+	const double tt = steer_torsion_bar_fast(d, on & STEER_ON_STOP, twist);
 	/* Ksc, Bsc act behind the Cardan joints, which pass f' (tcol) back (steer_private.h) */
 	const int cardan = s->cardan_amp != 0.0;
 	double thc = th, wc = w, gear = 1.0;
@@ -75,32 +83,37 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 		thc = steer_cardan_angle(s, th, &gear);
 		wc = gear * w;
 	}
-	const double spd = wc + (-ksc * (sp - thc) - tt) / bsc; /* seed 002 eq. 6.2 */
+	const double spd = wc + (-ksc * (sp - thc) - tt) * f->inv_bsc; /* seed 002 eq. 6.2 */
 	double tcol = bsc * (wc - spd) + ksc * (thc - sp);
 	if (cardan)
 		tcol *= gear;
-	double tf = 0.0;
-	if (!STEER_OFF(s, STEER_FX_COLUMN_FRICTION))
-		tf = steer_lugre_step(&s->fr_col, w, 0.0, dt);
+	double tf = 0.0, zc = s->fr_col.z, zr = s->fr_rack.z;
+	if (on & STEER_ON_COL_FR) {
+		const steer_lugre_out o = steer_lugre_fast(&s->fr_col, zc, w, dt);
+		tf = o.f;
+		zc = o.z;
+	}
 	double a1, rim;
 	if (angle) {
-		a1 = (w - s->prev_sw_rate_rad_s) / dt;
+		a1 = (w - s->prev_sw_rate_rad_s) * f->inv_dt;
 		rim = s->j[0] * a1 + tcol + tf;
 	} else {
 		rim = in->driver_torque_nm;
-		a1 = (rim - tcol - tf) / s->j[0]; /* seed 002 eq. 6.1 */
+		a1 = (rim - tcol - tf) * f->inv_j0; /* seed 002 eq. 6.1 */
 	}
 
 	double boost = 0.0;
-	if (!STEER_OFF(s, STEER_FX_POWER_ASSIST))
-		/* "+ 0.0" turns a -0 into +0, so that a neutral gain is bit-identical to no term */
-		boost = d->assist.gain * core_lut1_eval(&d->assist.boost_n, twist) + 0.0;
-	double fsum = tt / rp + f_rack + boost; /* seed 002 eq. 6.3 */
-	if (!STEER_OFF(s, STEER_FX_RACK_FRICTION))
-		fsum -= steer_lugre_step(&s->fr_rack, yd, f_rack, dt);
-	if (!STEER_OFF(s, STEER_FX_RACK_DAMPING))
-		fsum -= d->rack.damping_n_s_m * yd;
-	const double ya = fsum / s->j[2];
+	if (on & STEER_ON_ASSIST)
+		boost = steer_table_eval(&f->boost_twist, twist); /* times assist.gain */
+	double fsum = tt * f->inv_gain + f_rack + boost;          /* seed 002 eq. 6.3 */
+	if (on & STEER_ON_RACK_FR) {
+		const steer_lugre_out o = steer_lugre_fast_load(&s->fr_rack, zr, yd, f_rack, dt);
+		fsum -= o.f;
+		zr = o.z;
+	}
+	if (on & STEER_ON_RACK_DAMP)
+		fsum -= f->c_rack * yd;
+	const double ya = fsum * f->inv_j2;
 
 	if (!angle) {
 		w += a1 * dt;
@@ -109,16 +122,15 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	sp += spd * dt;
 	yd += ya * dt;
 	y += yd * dt;
-	double dr = s->delta_rate_rad_s, de = s->delta_rad;
-	if (in->feedback == STEER_FEEDBACK_KINGPIN) {
-		dr += ws.delta_acc * dt;
-		de += dr * dt;
+	double dr, de;
+	if (kingpin) {
+		dr = ws.rate_rad_s + ws.delta_acc * dt;
+		de = ws.delta_rad + dr * dt;
 	} else {
-		de = y / d->kingpin.arm_m;
-		dr = yd / d->kingpin.arm_m;
+		de = y * f->inv_arm;
+		dr = yd * f->inv_arm;
 	}
-	if (CORE_NEVER(!isfinite(th) || !isfinite(w) || !isfinite(sp) || !isfinite(y) ||
-	               !isfinite(yd) || !isfinite(de) || !isfinite(dr) || !isfinite(rim)))
+	if (CORE_NEVER(!steer_all_finite10(th, w, sp, y, yd, de, dr, rim, 0.0, 0.0)))
 		return CORE_ENUM;
 	s->q[0] = th;
 	s->q[1] = sp;
@@ -128,7 +140,12 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	s->qd[2] = yd;
 	s->delta_rad = de;
 	s->delta_rate_rad_s = dr;
+	s->delta_valid = kingpin; /* rack-force feedback: the wheel DOF follows the rack */
+	if (kingpin)
+		s->fr_kp.z = ws.z_kp;
 	s->prev_sw_rate_rad_s = w;
+	s->fr_col.z = zc;
+	s->fr_rack.z = zr;
 
 	out->sw_angle_rad = th;
 	out->sw_rate_rad_s = w;

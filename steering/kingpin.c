@@ -52,41 +52,39 @@ double steer_kingpin_torque(const steer_def *def, double delta_rad, const double
 	return v + l + a; /* seed 002 eq. 6.5 */
 }
 
-void steer_wheel_forces(steer_system *s, double rack_pos_m, const steer_input *in,
-                        steer_wheel_step *w)
+void steer_wheel_forces(const steer_system *s, double rack_pos_m, steer_wheel_step *w)
 {
 	const steer_def *def = &s->def;
-	if (!s->delta_valid) {
-		s->delta_rad = rack_pos_m / def->kingpin.arm_m;
-		s->delta_rate_rad_s = 0.0;
-		s->fr_kp.z = 0.0;
-		s->delta_valid = 1;
+	const steer_fast *f = &s->fast;
+	if (!w->valid) {
+		w->delta_rad = rack_pos_m * f->inv_arm;
+		w->rate_rad_s = 0.0;
+		w->z_kp = 0.0;
+		w->valid = 1;
 	}
-	const double delta = s->delta_rad, rate = s->delta_rate_rad_s;
-	/* eqs. 6.6-6.8 as in steer_kingpin_torque, with the constant trigonometry of init */
-	const double d = def->kingpin.offset_m;
-	const double mv = -(in->fz_n[0] + in->fz_n[1]) * d * s->kp_sin_lam * sin(delta) -
-	                  (in->fz_n[0] - in->fz_n[1]) * d * s->kp_sin_tau * cos(delta);
-	const double ml =
-	        -(in->fy_n[0] + in->fy_n[1]) * def->kingpin.wheel_radius_m * s->kp_tan_tau;
-	const double ma =
-	        def->kingpin.aligning_gain * (in->mz_nm[0] + in->mz_nm[1]) * s->kp_cos_axis;
+	const double delta = w->delta_rad, rate = w->rate_rad_s;
+	/* eqs. 6.6-6.8 as in steer_kingpin_torque, with the coefficients of the loads formed
+	 * by steer_prepare and sin, cos by steer_sincos */
+	double sd, cd;
+	steer_sincos(delta, &sd, &cd);
 	double tfb = 0.0;
-	if (!STEER_OFF(s, STEER_FX_JACKING))
-		tfb += mv;
-	if (!STEER_OFF(s, STEER_FX_CASTER))
-		tfb += ml;
-	if (!STEER_OFF(s, STEER_FX_ALIGNING))
-		tfb += ma;
+	if (f->on & STEER_ON_JACKING)
+		tfb += f->kp_sin * sd - f->kp_cos * cd; /* seed 002 eq. 6.6 */
+	if (f->on & STEER_ON_CASTER)
+		tfb += f->kp_caster; /* eq. 6.7 */
+	if (f->on & STEER_ON_ALIGNING)
+		tfb += f->kp_aligning; /* eq. 6.8 */
 
-	double link =
-	        def->kingpin.linkage_stiffness_nm_rad * (delta - rack_pos_m / def->kingpin.arm_m);
+	double link = def->kingpin.linkage_stiffness_nm_rad * (delta - rack_pos_m * f->inv_arm);
 	double t = -link + 0.5 * tfb; /* seed 002 eq. 6.4, per side */
-	if (!STEER_OFF(s, STEER_FX_KINGPIN_FRICTION))
-		t -= steer_lugre_step(&s->fr_kp, rate, 0.0, def->dt_s);
-	if (!STEER_OFF(s, STEER_FX_KINGPIN_DAMPING))
+	if (f->on & STEER_ON_KP_FR) {
+		const steer_lugre_out o = steer_lugre_fast(&s->fr_kp, w->z_kp, rate, def->dt_s);
+		t -= o.f;
+		w->z_kp = o.z;
+	}
+	if (f->on & STEER_ON_KP_DAMP)
 		t -= def->kingpin.damping_nm_s_rad * rate;
-	w->delta_acc = t / def->kingpin.wheel_inertia_kg_m2;
+	w->delta_acc = t * f->inv_wheel_j;
 	w->kingpin_nm = tfb;
-	w->rack_force_n = 2.0 * link / def->kingpin.arm_m; /* seed 002 eq. 6.3 */
+	w->rack_force_n = 2.0 * link * f->inv_arm; /* seed 002 eq. 6.3 */
 }

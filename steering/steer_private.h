@@ -58,23 +58,245 @@ static inline double steer_cardan_angle(const steer_system *s, double theta_in_r
 /* torsion_bar.c: bilinear torsion-bar torque with end stop (seed 001 Fig. 3a). */
 double steer_torsion_bar_torque(const steer_def *def, int stop_on, double twist_rad);
 
+/* The same, for the sub-step: stop_on already holds whether the stop adds anything. */
+static inline double steer_torsion_bar_fast(const steer_def *def, int stop_on, double twist_rad)
+{
+	double t = def->torsion_bar.stiffness_nm_rad * twist_rad;
+	if (stop_on) {
+		double over = fabs(twist_rad) - def->torsion_bar.stop_twist_rad;
+		if (over > 0.0)
+			t += (twist_rad > 0.0 ? over : -over) *
+			     def->torsion_bar.stop_stiffness_nm_rad;
+	}
+	return t;
+}
+
+/*
+ * The sub-step's fast paths (steer_prepare, steer_substep).
+ *
+ * Terms: the sub-step evaluates a term when its bit is in s->fast.on (steer_fast_flags):
+ * the term is not switched off AND its parameters do not make it vanish (a gain or a
+ * damping of exactly 0, a LuGre element with Fc = Fs = load_coeff = sigma2 = 0). A
+ * vanishing term would add +-0 to a sum; leaving it out gives the same bits except for the
+ * sign of a zero sum, so a neutral effect and a removed term are bit-identical by
+ * construction (test_steering.c neutral_effects_are_exactly_absent).
+ */
+enum {
+	STEER_ON_COL_FR = 1u << 0,       /* column LuGre (DOF 1) */
+	STEER_ON_TB_FR = 1u << 1,        /* pinion LuGre (EPS DOF 2) */
+	STEER_ON_RACK_FR = 1u << 2,      /* rack LuGre */
+	STEER_ON_KP_FR = 1u << 3,        /* kingpin LuGre */
+	STEER_ON_STOP = 1u << 4,         /* torsion-bar end stop */
+	STEER_ON_TB_DAMP = 1u << 5,      /* EPS torsion-bar damping */
+	STEER_ON_RACK_DAMP = 1u << 6,    /* rack damping */
+	STEER_ON_KP_DAMP = 1u << 7,      /* kingpin damping */
+	STEER_ON_ASSIST = 1u << 8,       /* EPS power assist, hydraulic boost */
+	STEER_ON_RETURN = 1u << 9,       /* EPS active return */
+	STEER_ON_ADAMP = 1u << 10,       /* EPS active damping */
+	STEER_ON_FCOMP = 1u << 11,       /* EPS friction compensation */
+	STEER_ON_COMP = 1u << 12,        /* EPS assist compensator state runs */
+	STEER_ON_COMP_LEAD = 1u << 13,   /* ... and its lead acts (comp_c != 0) */
+	STEER_ON_JACKING = 1u << 14,     /* kingpin Mv */
+	STEER_ON_CASTER = 1u << 15,      /* kingpin Ml */
+	STEER_ON_ALIGNING = 1u << 16,    /* kingpin Ma */
+	STEER_ON_ADDED_SENSOR = 1u << 17 /* EPS added-sensor layout */
+};
+void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
+void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
+
+/* Table (steer_table) from breakpoints x and values scale * y; n == 1 is held as two equal
+ * points. have_inv_dx: t already holds these breakpoints and their 1/dx (a new row of the
+ * same table), only the values and slopes are formed. */
+static inline void steer_table_set(steer_table *t, const double *x, const double *y, int n,
+                                   double scale, int have_inv_dx)
+{
+	if (n < 2) {
+		t->n = 2;
+		t->x[0] = x[0];
+		t->x[1] = x[0] + 1.0;
+		t->y[0] = t->y[1] = scale * y[0];
+		t->slope[0] = 0.0;
+		t->inv_dx[0] = 1.0;
+		t->seg = 0;
+		return;
+	}
+	t->n = n;
+	for (int i = 0; i < n; i++)
+		t->y[i] = scale * y[i];
+	if (!have_inv_dx) {
+		for (int i = 0; i < n; i++)
+			t->x[i] = x[i];
+		for (int i = 0; i < n - 1; i++)
+			t->inv_dx[i] = 1.0 / (x[i + 1] - x[i]);
+	}
+	for (int i = 0; i < n - 1; i++)
+		t->slope[i] = (t->y[i + 1] - t->y[i]) * t->inv_dx[i];
+	if (t->seg < 0 || t->seg > n - 2)
+		t->seg = 0;
+}
+
+/* Linear interpolation, clamped at the ends (core_lut1_eval's values, to rounding: the
+ * slope is formed once, so an interior value can differ from core/lut.c's
+ * y[i] + (y[i+1] - y[i]) f in the last bit or two; the ends are exact). NaN gives NaN. The
+ * search starts at the last segment: one or two comparisons while x stays in it. */
+static inline double steer_table_eval(steer_table *t, double x)
+{
+	int i = t->seg;
+	if (x < t->x[i]) {
+		if (!(x > t->x[0]))
+			return t->y[0];
+		do
+			i--;
+		while (x < t->x[i]);
+		t->seg = i;
+	} else if (x >= t->x[i + 1]) {
+		if (x >= t->x[t->n - 1])
+			return t->y[t->n - 1];
+		do
+			i++;
+		while (x >= t->x[i + 1]);
+		t->seg = i;
+	}
+	return t->y[i] + t->slope[i] * (x - t->x[i]);
+}
+
+/*
+ * LuGre for the sub-step: seed 001 eqs. 1-2 as steer_lugre_step (lugre.c), the same
+ * physics and the same bristle limit, with the state passed in and out (the caller
+ * commits it once the step is known finite) and one division instead of four:
+ *   - the implicit-Euler bristle update z' = (z + v dt) / (1 + sigma0 |v| dt / g) is
+ *     written (z + v dt) g / (g + sigma0 dt |v|);
+ *   - zmax = g / sigma0 and zdot = (z' - z) / dt use the constants 1/sigma0 and
+ *     sigma1/dt (steer_lugre_fast_derive).
+ * These round differently from lugre.c, by a few ulp of each quantity;
+ * test_steering_fastpath.c bounds the difference against steer_lugre_step.
+ * steer_lugre_fast_load adds the load dependence (the rack, load_coeff != 0);
+ * steer_lugre_fast is the element without it (load_coeff = 0: rotational elements).
+ */
+typedef struct steer_lugre_out {
+	double f; /* friction force or torque, + opposing + v */
+	double z; /* bristle state after the step */
+} steer_lugre_out;
+
+static inline steer_lugre_out steer_lugre_fast_g(const steer_lugre *l, double z0, double v,
+                                                 double fc, double fs, double dt_s)
+{
+	const double x = v * l->vs_inv, x2 = x * x;
+	/* beyond x2_fc the Stribeck term rounds away (lugre.c) */
+	const double g = x2 > l->x2_fc ? fc : fc + (fs - fc) * exp(-x2); /* seed 001 eq. 1 */
+	steer_lugre_out o;
+	if (!(g > 0.0)) {
+		o.z = 0.0;
+		o.f = l->sigma2 * v;
+		return o;
+	}
+	const double zmax = g * l->s0_inv; /* seed 001 eq. 2: bristle limit */
+	double z = (z0 + v * dt_s) * g / (g + l->s0_dt * fabs(v)); /* implicit Euler, eq. 1 */
+	z = z > zmax ? zmax : z;
+	z = z < -zmax ? -zmax : z;
+	o.z = z;
+	o.f = l->sigma0 * z + l->s1_dt * (z - z0) + l->sigma2 * v; /* seed 001 eq. 1 */
+	return o;
+}
+
+static inline steer_lugre_out steer_lugre_fast(const steer_lugre *l, double z0, double v,
+                                               double dt_s)
+{
+	return steer_lugre_fast_g(l, z0, v, l->fc, l->fs, dt_s);
+}
+
+static inline steer_lugre_out steer_lugre_fast_load(const steer_lugre *l, double z0, double v,
+                                                    double load, double dt_s)
+{
+	const double add = l->load_coeff * fabs(load);
+	return steer_lugre_fast_g(l, z0, v, l->fc + add, l->fs + add, dt_s);
+}
+
+/* 1 when all ten are finite: x - x is 0 for a finite x and NaN for an infinite or NaN one,
+ * and the NaN carries through the sum (one test instead of ten). */
+static inline int steer_all_finite10(double a, double b, double c, double d, double e, double f,
+                                     double g, double h, double i, double j)
+{
+	const double s = ((a - a) + (b - b)) + ((c - c) + (d - d)) + ((e - e) + (f - f)) +
+	                 ((g - g) + (h - h)) + ((i - i) + (j - j));
+	return s == 0.0;
+}
+
+static inline void steer_lugre_fast_derive(steer_lugre *l, double dt_s)
+{
+	l->s0_dt = l->sigma0 * dt_s;
+	l->s1_dt = l->sigma1 / dt_s;
+	l->s0_inv = 1.0 / l->sigma0;
+}
+
+/* 1 when a LuGre element is more than +-0: some dry friction, load dependence or viscous. */
+static inline int steer_lugre_acts(const steer_lugre *l)
+{
+	return l->fc != 0.0 || l->fs != 0.0 || l->load_coeff != 0.0 || l->sigma2 != 0.0;
+}
+
+/* sin and cos of a road-wheel angle: Taylor series to x^17 and x^18 inside |x| <= 0.8 rad
+ * (46 deg, beyond any steering lock), where the first term left out is below
+ * 0.8^19/19! = 1.2e-19 (sin) and 0.8^20/20! = 4.7e-21 (cos), far under half an ulp of the
+ * results (>= 0.69 for cos, and relative to x for sin): the rounding of the Horner sums,
+ * a few ulp, is the error. Outside, libm. */
+static inline void steer_sincos(double x, double *s, double *c)
+{
+	if (!(fabs(x) <= 0.8)) {
+		*s = sin(x);
+		*c = cos(x);
+		return;
+	}
+	const double z = x * x;
+	/* 1/n! */
+	double ps = 1.0 / 355687428096000.0; /* 1/17! */
+	ps = ps * z - 1.0 / 1307674368000.0; /* 1/15! */
+	ps = ps * z + 1.0 / 6227020800.0;    /* 1/13! */
+	ps = ps * z - 1.0 / 39916800.0;      /* 1/11! */
+	ps = ps * z + 1.0 / 362880.0;        /* 1/9! */
+	ps = ps * z - 1.0 / 5040.0;          /* 1/7! */
+	ps = ps * z + 1.0 / 120.0;           /* 1/5! */
+	ps = ps * z - 1.0 / 6.0;             /* 1/3! */
+	*s = x + x * z * ps;
+	double pc = 1.0 / 6402373705728000.0; /* 1/18! */
+	pc = pc * z - 1.0 / 20922789888000.0; /* 1/16! */
+	pc = pc * z + 1.0 / 87178291200.0;    /* 1/14! */
+	pc = pc * z - 1.0 / 479001600.0;      /* 1/12! */
+	pc = pc * z + 1.0 / 3628800.0;        /* 1/10! */
+	pc = pc * z - 1.0 / 40320.0;          /* 1/8! */
+	pc = pc * z + 1.0 / 720.0;            /* 1/6! */
+	pc = pc * z - 1.0 / 24.0;             /* 1/4! */
+	pc = pc * z + 0.5;                    /* 1/2! */
+	*c = 1.0 - z * pc;
+}
+
 /* kingpin.c: one step of the road-wheel DOF (seed 002 eq. 6.4, per side) driven by the rack;
  * returns the rack force of the two linkages (seed 002 eq. 6.3 term 2 KL/rL (delta - y/rL))
- * and writes the kingpin torque. Uses the state *before* the step. */
+ * and writes the kingpin torque. Uses the state *before* the step, passed in w (and
+ * initialised there from the rack when not valid); the caller commits w's state. The
+ * tyre loads' coefficients come from steer_prepare (s->fast). */
 typedef struct steer_wheel_step {
 	double rack_force_n; /* force of both linkages on the rack, + toward +travel */
 	double kingpin_nm;   /* Tfb, both sides */
 	double delta_acc;    /* road-wheel angular acceleration */
+	/* the road-wheel state: in, before the step; z_kp out, after it */
+	double delta_rad, rate_rad_s, z_kp;
+	int valid;
 } steer_wheel_step;
-void steer_wheel_forces(steer_system *s, double rack_pos_m, const steer_input *in,
-                        steer_wheel_step *w);
+void steer_wheel_forces(const steer_system *s, double rack_pos_m, steer_wheel_step *w);
 
 /* eps_control.c: Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion; tas_nm from
- * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator. */
+ * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator.
+ * The controller's state after the step goes to *st (committed by the caller). */
+typedef struct steer_eps_ctl_state {
+	double comp_tas_prev_nm, comp_rate_nm_s, z_comp;
+} steer_eps_ctl_state;
 double steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm,
-                         double tbar_nm, double speed_m_s);
+                         double tbar_nm, steer_eps_ctl_state *st);
+/* the EPS tables at a speed (steer_prepare) */
+void steer_eps_speed_parts(steer_system *s, double speed_m_s);
 
-/* eps.c and hps.c */
+/* eps.c and hps.c: the sub-step, after steer_prepare */
 void steer_eps_derive(steer_system *s);
 int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out);
 void steer_hps_derive(steer_system *s);

@@ -345,6 +345,7 @@ void steer_init(steer_system *s, const steer_def *def)
 			steer_eps_derive(s);
 		else
 			steer_hps_derive(s);
+		steer_fast_derive(s);
 	}
 	steer_reset(s);
 }
@@ -358,6 +359,93 @@ void steer_set_terms_off(steer_system *s, unsigned mask)
 		steer_eps_derive(s);
 	else
 		steer_hps_derive(s);
+	steer_fast_derive(s);
+}
+
+/* The terms the sub-step evaluates (steer_private.h): each switched on in term_off and not
+ * vanishing at its parameters. Formed again by steer_prepare when term_off was written
+ * directly; the constants the derive functions formed from term_off (inertias, K1, D1, the
+ * compensator's lead, the Cardan amplitude) stay as they were derived. */
+void steer_fast_flags(steer_system *s)
+{
+	const steer_def *d = &s->def;
+	const int eps = d->kind == STEER_EPS;
+	unsigned on = 0;
+#define ON_IF(bit, c)                                                                              \
+	do {                                                                                       \
+		if (c)                                                                             \
+			on |= (bit);                                                               \
+	} while (0)
+	ON_IF(STEER_ON_COL_FR,
+	      !STEER_OFF(s, STEER_FX_COLUMN_FRICTION) && steer_lugre_acts(&s->fr_col));
+	ON_IF(STEER_ON_TB_FR,
+	      eps && !STEER_OFF(s, STEER_FX_PINION_FRICTION) && steer_lugre_acts(&s->fr_tb));
+	ON_IF(STEER_ON_RACK_FR,
+	      !STEER_OFF(s, STEER_FX_RACK_FRICTION) && steer_lugre_acts(&s->fr_rack));
+	ON_IF(STEER_ON_KP_FR,
+	      !STEER_OFF(s, STEER_FX_KINGPIN_FRICTION) && steer_lugre_acts(&s->fr_kp));
+	ON_IF(STEER_ON_STOP, !STEER_OFF(s, STEER_FX_TORSION_BAR_STOP) &&
+	                             d->torsion_bar.stop_stiffness_nm_rad != 0.0);
+	ON_IF(STEER_ON_TB_DAMP, eps && !STEER_OFF(s, STEER_FX_COLUMN_DAMPING) &&
+	                                d->torsion_bar.damping_nm_s_rad != 0.0);
+	ON_IF(STEER_ON_RACK_DAMP,
+	      !STEER_OFF(s, STEER_FX_RACK_DAMPING) && d->rack.damping_n_s_m != 0.0);
+	ON_IF(STEER_ON_KP_DAMP,
+	      !STEER_OFF(s, STEER_FX_KINGPIN_DAMPING) && d->kingpin.damping_nm_s_rad != 0.0);
+	ON_IF(STEER_ON_ASSIST, !STEER_OFF(s, STEER_FX_POWER_ASSIST) && d->assist.gain != 0.0);
+	ON_IF(STEER_ON_RETURN, eps && !STEER_OFF(s, STEER_FX_ACTIVE_RETURN) &&
+	                               d->active_return.gain_nm_s_rad != 0.0);
+	ON_IF(STEER_ON_ADAMP,
+	      eps && !STEER_OFF(s, STEER_FX_ACTIVE_DAMPING) && d->active_damping.gain != 0.0);
+	ON_IF(STEER_ON_FCOMP,
+	      eps && !STEER_OFF(s, STEER_FX_FRICTION_COMP) && d->friction_comp.gain != 0.0);
+	/* the compensator's state only matters through its lead (comp_c != 0) */
+	ON_IF(STEER_ON_COMP | STEER_ON_COMP_LEAD,
+	      eps && !STEER_OFF(s, STEER_FX_ASSIST_COMPENSATOR) && s->comp_c != 0.0);
+	/* jacking: Mv is +-0 without the offset; caster and aligning through their own
+	 * parameters (wheel radius, aligning gain), which enter only their terms */
+	ON_IF(STEER_ON_JACKING, !STEER_OFF(s, STEER_FX_JACKING) && d->kingpin.offset_m != 0.0);
+	ON_IF(STEER_ON_CASTER, !STEER_OFF(s, STEER_FX_CASTER));
+	ON_IF(STEER_ON_ALIGNING, !STEER_OFF(s, STEER_FX_ALIGNING));
+	ON_IF(STEER_ON_ADDED_SENSOR, eps && d->layout == STEER_LAYOUT_ADDED_SENSOR);
+#undef ON_IF
+	s->fast.on = on;
+	s->fast.term_off = s->term_off;
+}
+
+/* The sub-step's constants and fixed tables, after the kind's derive function. */
+void steer_fast_derive(steer_system *s)
+{
+	const steer_def *d = &s->def;
+	steer_fast *f = &s->fast;
+	const double dt = d->dt_s;
+	f->inv_dt = 1.0 / dt;
+	f->inv_j0 = 1.0 / s->j[0];
+	f->inv_j1 = s->j[1] > 0.0 ? 1.0 / s->j[1] : 0.0; /* hydraulic: no DOF 2 inertia */
+	f->inv_bsc = s->d1 != 0.0 ? 1.0 / s->d1 : 0.0;   /* hydraulic Bsc > 0 (checked) */
+	f->inv_arm = 1.0 / d->kingpin.arm_m;
+	f->inv_wheel_j = 1.0 / d->kingpin.wheel_inertia_kg_m2;
+	f->inv_gain = 1.0 / d->rack.gain_m_rad;
+	const double tau = d->rack.gain_m_rad;
+	f->c_tb = d->torsion_bar.damping_nm_s_rad;
+	f->c_rack =
+	        d->kind == STEER_EPS ? d->rack.damping_n_s_m * tau * tau : d->rack.damping_n_s_m;
+	steer_lugre *fr[5] = {&s->fr_col, &s->fr_tb, &s->fr_rack, &s->fr_kp, &s->fr_comp};
+	for (int i = 0; i < 5; i++)
+		steer_lugre_fast_derive(fr[i], dt);
+	const core_lut1 *fa = &d->active_return.fade, *dm = &d->active_damping.torque_nm,
+	                *bt = &d->assist.boost_n;
+	steer_table_set(&f->fade, fa->x, fa->y, fa->n, 1.0, 0);
+	steer_table_set(&f->damping, dm->x, dm->y, dm->n, 1.0, 0);
+	steer_table_set(&f->boost_twist, bt->x, bt->y, bt->n, d->assist.gain, 0);
+	/* the speed rows' breakpoints do not move: their 1/dx once, then only the rows */
+	const core_lut2 *bn = &d->assist.boost_nm, *rt = &d->active_return.target_rad_s;
+	static const double zero[CORE_LUT_MAX];
+	steer_table_set(&f->boost, bn->x, zero, bn->nx, 1.0, 0);
+	steer_table_set(&f->ret, rt->x, zero, rt->nx, 1.0, 0);
+	s->ctl_speed_ok = 0;
+	f->prepared = 0;
+	steer_fast_flags(s);
 }
 
 static void zero_output(steer_output *out)
@@ -365,21 +453,15 @@ static void zero_output(steer_output *out)
 	memset(out, 0, sizeof *out);
 }
 
-static int input_finite(const steer_input *in)
+/* the inputs steer_prepare holds over the sub-steps */
+static int held_input_ok(const steer_input *in)
 {
-	if (in->mode == STEER_DRIVE_ANGLE) {
-		if (!isfinite(in->sw_angle_rad) || !isfinite(in->sw_rate_rad_s))
-			return 0;
-	} else if (in->mode == STEER_DRIVE_TORQUE) {
-		if (!isfinite(in->driver_torque_nm))
-			return 0;
-	} else {
+	if (in->mode != STEER_DRIVE_ANGLE && in->mode != STEER_DRIVE_TORQUE)
 		return 0;
-	}
 	if (!isfinite(in->speed_m_s))
 		return 0;
 	if (in->feedback == STEER_FEEDBACK_RACK_FORCE)
-		return isfinite(in->rack_force_n);
+		return 1;
 	if (in->feedback != STEER_FEEDBACK_KINGPIN)
 		return 0;
 	for (int i = 0; i < 2; i++)
@@ -388,34 +470,70 @@ static int input_finite(const steer_input *in)
 	return 1;
 }
 
-int steer_step(steer_system *s, const steer_input *in, steer_output *out)
+/* the inputs a sub-step reads, for the prepared drive and feedback */
+static int step_input_ok(const steer_fast *f, const steer_input *in)
 {
-	if (CORE_NEVER(!s->def_ok || !input_finite(in))) {
+	if (f->mode == STEER_DRIVE_ANGLE) {
+		if (!isfinite(in->sw_angle_rad) || !isfinite(in->sw_rate_rad_s))
+			return 0;
+	} else if (!isfinite(in->driver_torque_nm)) {
+		return 0;
+	}
+	return f->feedback != STEER_FEEDBACK_RACK_FORCE || isfinite(in->rack_force_n);
+}
+
+int steer_prepare(steer_system *s, const steer_input *in)
+{
+	if (CORE_NEVER(!s->def_ok || !held_input_ok(in)))
+		return CORE_EINVAL;
+	steer_fast *f = &s->fast;
+	if (f->term_off != s->term_off)
+		steer_fast_flags(s); /* term_off written directly */
+	f->mode = in->mode;
+	f->feedback = in->feedback;
+	f->inv_j2 = 1.0 / s->j[2];
+	if (s->def.kind == STEER_EPS)
+		steer_eps_speed_parts(s, in->speed_m_s);
+	if (in->feedback == STEER_FEEDBACK_KINGPIN) {
+		/* seed 002 eqs. 6.6-6.8 without delta: the factors of sin(delta) and cos(delta)
+		 * in Mv, and Ml, Ma, in the order steer_kingpin_torque multiplies them */
+		const steer_def *d = &s->def;
+		const double off = d->kingpin.offset_m;
+		f->kp_sin = -(in->fz_n[0] + in->fz_n[1]) * off * s->kp_sin_lam;
+		f->kp_cos = (in->fz_n[0] - in->fz_n[1]) * off * s->kp_sin_tau;
+		f->kp_caster =
+		        -(in->fy_n[0] + in->fy_n[1]) * d->kingpin.wheel_radius_m * s->kp_tan_tau;
+		f->kp_aligning =
+		        d->kingpin.aligning_gain * (in->mz_nm[0] + in->mz_nm[1]) * s->kp_cos_axis;
+	}
+	f->prepared = 1;
+	return CORE_OK;
+}
+
+int steer_substep(steer_system *s, const steer_input *in, steer_output *out)
+{
+	if (CORE_NEVER(!s->fast.prepared || !step_input_ok(&s->fast, in))) {
 		zero_output(out);
 		return CORE_EINVAL;
 	}
-	/* the step writes the friction states as it goes: keep them to restore on failure */
-	const double z[5] = {s->fr_col.z, s->fr_tb.z, s->fr_rack.z, s->fr_kp.z, s->fr_comp.z};
-	const double de = s->delta_rad, dr = s->delta_rate_rad_s;
-	const int dv = s->delta_valid;
-	const double ctp = s->comp_tas_prev_nm, crt = s->comp_rate_nm_s;
+	/* the step writes s only once its new state is finite */
 	int rc = s->def.kind == STEER_EPS ? steer_eps_step(s, in, out) : steer_hps_step(s, in, out);
 	if (CORE_NEVER(rc != CORE_OK)) {
-		s->fr_col.z = z[0];
-		s->fr_tb.z = z[1];
-		s->fr_rack.z = z[2];
-		s->fr_kp.z = z[3];
-		s->fr_comp.z = z[4];
-		s->delta_rad = de;
-		s->delta_rate_rad_s = dr;
-		s->delta_valid = dv;
-		s->comp_tas_prev_nm = ctp;
-		s->comp_rate_nm_s = crt;
 		zero_output(out);
 		return CORE_ENUM;
 	}
 	s->steps++;
 	return CORE_OK;
+}
+
+int steer_step(steer_system *s, const steer_input *in, steer_output *out)
+{
+	if (CORE_NEVER(steer_prepare(s, in) != CORE_OK)) {
+		zero_output(out);
+		return CORE_EINVAL;
+	}
+	/* the prepared drive and feedback are in's: the sub-step checks the rest of in */
+	return steer_substep(s, in, out);
 }
 
 /* Jacobi eigenvalues of a symmetric 3x3 matrix. */

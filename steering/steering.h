@@ -236,8 +236,44 @@ typedef struct steer_output {
 typedef struct steer_lugre {
 	double fc, fs, vs_inv, sigma0, sigma1, sigma2, load_coeff;
 	double x2_fc; /* (v/vs)^2 beyond which g(v) rounds to Fc exactly (lugre.c) */
+	/* the sub-step's constants at the system's dt (steer_init; steer_private.h) */
+	double s0_dt, s1_dt, s0_inv; /* sigma0 dt, sigma1 / dt, 1 / sigma0 */
 	double z;
 } steer_lugre;
+
+/* A 1-D table prepared for the sub-step (steer_private.h): values and each segment's
+ * slope, so an evaluation is one multiply-add, and the segment of the last evaluation,
+ * where the next one starts looking (the sub-steps move slowly through a table). */
+typedef struct steer_table {
+	int n;   /* breakpoints, >= 2 (a one-point table is held as two equal points) */
+	int seg; /* segment of the last evaluation, in [0, n - 2] */
+	double x[CORE_LUT_MAX];
+	double y[CORE_LUT_MAX];
+	double slope[CORE_LUT_MAX];  /* (y[i+1] - y[i]) / (x[i+1] - x[i]) */
+	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
+} steer_table;
+
+/* What the sub-step needs, formed once: from the def and the terms at init
+ * (steer_init, steer_set_terms_off), and from the inputs held over a vehicle step
+ * (steer_prepare). */
+typedef struct steer_fast {
+	unsigned on;       /* STEER_ON_* (steer_private.h): the terms the sub-step evaluates */
+	unsigned term_off; /* the term_off `on` was formed for */
+	double inv_dt, inv_j0, inv_j1, inv_bsc, inv_arm, inv_wheel_j, inv_gain;
+	double c_tb;               /* EPS torsion-bar damping Dtb */
+	double c_rack;             /* rack damping at the rack DOF: EPS Drack tau^2, hydraulic Br */
+	steer_table fade, damping; /* EPS: active-return fade, active-damping torque */
+	steer_table boost_twist;   /* hydraulic: boost force of the twist, times the gain */
+	/* held over the sub-steps (steer_prepare) */
+	int prepared;
+	steer_drive mode;
+	steer_feedback feedback;
+	double inv_j2;                 /* 1 / j[2] at the prepare (the vehicle sets j[2]) */
+	steer_table boost, ret;        /* EPS tables at the speed: boost (times the gain), return */
+	double damping_scale;          /* active_damping.gain * speed_scale(speed) */
+	double kp_sin, kp_cos;         /* jacking torque = kp_sin sin(delta) - kp_cos cos(delta) */
+	double kp_caster, kp_aligning; /* Ml, Ma (seed 002 eqs. 6.7, 6.8) */
+} steer_fast;
 
 /* Indices of the effect library, in steer_effects() order; bit (1u << i) of
  * steer_system.term_off removes the effect's term from the model entirely
@@ -284,20 +320,41 @@ typedef struct steer_system {
 	double comp_tas_prev_nm,
 	        comp_rate_nm_s; /* assist compensator: last TAS, its filtered rate */
 	steer_lugre fr_col, fr_tb, fr_rack, fr_kp, fr_comp;
-	/* eps_control.c: the speed-only parts of the EPS tables at ctl_speed_m_s (valid
-	 * when ctl_speed_ok), reused while the speed stays (the vehicle's sub-steps) */
+	/* eps_control.c: the EPS tables at ctl_speed_m_s (fast.boost, fast.ret,
+	 * fast.damping_scale; valid when ctl_speed_ok), reused while the speed stays */
 	int ctl_speed_ok;
-	double ctl_speed_m_s, ctl_damping_scale;
-	core_lut_seg ctl_boost_seg, ctl_return_seg;
+	double ctl_speed_m_s;
 	long long steps;
+	steer_fast fast;
 } steer_system;
 
 void steer_init(steer_system *s, const steer_def *def);
 void steer_reset(steer_system *s); /* back to rest at centre, def kept */
 /* One step of def.dt_s. CORE_OK; CORE_EINVAL for a def that failed its check or a
  * non-finite input (state untouched); CORE_ENUM if a state went non-finite (state
- * restored to before the step). On error every output torque is zero. */
+ * restored to before the step). On error every output torque is zero.
+ * steer_step(s, in, out) is steer_prepare(s, in) then steer_substep(s, in, out). */
 int steer_step(steer_system *s, const steer_input *in, steer_output *out);
+
+/* Sub-stepping (a vehicle holding its feedback over several steering steps):
+ *
+ *     steer_prepare(&s, &in);                  once per vehicle step
+ *     for (k = 0; k < n; k++) {                then each sub-step
+ *         in.sw_angle_rad = ...; in.rack_force_n = ...;
+ *         steer_substep(&s, &in, &out);
+ *     }
+ *
+ * steer_prepare takes what the sub-steps hold: in->mode, in->feedback, in->speed_m_s,
+ * the tyre loads in->fz_n, fy_n, mz_nm (kingpin feedback), and s->j[2] (a caller that
+ * adds inertia to the rack DOF writes j[2] before the prepare); it forms the EPS tables
+ * at that speed and the kingpin torque's coefficients. It leaves the state alone;
+ * CORE_EINVAL for a def that failed its check or one of those inputs not finite.
+ * steer_substep reads only what may change between sub-steps: sw_angle_rad and
+ * sw_rate_rad_s (angle drive) or driver_torque_nm (torque drive), and rack_force_n
+ * (rack-force feedback); errors as steer_step (CORE_EINVAL also before any prepare).
+ * Both the same bits as steer_step at every sub-step with the same inputs. */
+int steer_prepare(steer_system *s, const steer_input *in);
+int steer_substep(steer_system *s, const steer_input *in, steer_output *out);
 
 /* The effect library entries of the steering subsystem (offsets into steer_def). */
 const core_effect *steer_effects(int *n);

@@ -590,11 +590,15 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	const int n = d->substeps;
 	const double a0 = v->prev_angle_cmd, a1 = in->steer_angle_rad;
 	si.sw_rate_rad_s = (a1 - a0) / dt;
+	/* what the sub-steps hold (speed, tyre loads, the rack DOF's inertia j[2]) is
+	 * formed once; then each sub-step reads the angle and the rack force */
+	if (steer_prepare(&v->steer, &si) != CORE_OK)
+		return fail(v, e, CORE_EINVAL, "steering system: speed or tyre loads not finite");
 	for (int k = 1; k <= n; k++) {
 		si.sw_angle_rad = a0 + (a1 - a0) * (double)k / (double)n;
 		if (si.feedback == STEER_FEEDBACK_RACK_FORCE)
 			si.rack_force_n = base_force + rack_stop_force(d, &v->so);
-		if (steer_step(&v->steer, &si, &v->so) != CORE_OK)
+		if (steer_substep(&v->steer, &si, &v->so) != CORE_OK)
 			return fail(v, e, CORE_ENUM,
 			            "steering system: a state went non-finite (sub-step %d)", k);
 	}
