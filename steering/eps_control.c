@@ -52,33 +52,17 @@
 
 /* The speed enters the boost and return tables as their y axis and the damping through
  * its speed scale; the vehicle holds the speed over its 10 sub-steps, so steer_prepare
- * forms, once per speed, the two tables' rows at that speed as 1-D tables (the bilinear
- * blend in y done once: core_lut2_eval's values to rounding, the boost already times its
- * gain) and the damping's scale times its gain. The tables are the system's own copy
- * (s->def), fixed after steer_init, which zeroes ctl_speed_ok. */
-static void row_at(const core_lut2 *t, const core_lut_seg *sy, double scale, steer_table *row)
-{
-	const int nx = t->nx, iy = sy->i, iy1 = t->ny > 1 ? iy + 1 : iy;
-	const double fy = sy->f;
-	double y[CORE_LUT_MAX];
-	for (int i = 0; i < nx; i++) {
-		const double a = t->z[iy * nx + i], b = t->z[iy1 * nx + i];
-		y[i] = fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy;
-	}
-	steer_table_set(row, t->x, y, nx, scale, 1);
-}
-
+ * finds, once per speed, the two tables' rows around it (steer_table2_hold; the boost
+ * with its gain) and the damping's scale times its gain. The tables are the system's own
+ * copy (s->def), fixed after steer_init, which zeroes ctl_speed_ok. */
 void steer_eps_speed_parts(steer_system *s, double speed_m_s)
 {
 	if (s->ctl_speed_ok && speed_m_s == s->ctl_speed_m_s)
 		return;
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
-	core_lut_seg sy;
-	core_lut2_y_segment(&d->assist.boost_nm, speed_m_s, &sy);
-	row_at(&d->assist.boost_nm, &sy, d->assist.gain, &f->boost);
-	core_lut2_y_segment(&d->active_return.target_rad_s, speed_m_s, &sy);
-	row_at(&d->active_return.target_rad_s, &sy, 1.0, &f->ret);
+	steer_table2_hold(&f->boost, &d->assist.boost_nm, speed_m_s, d->assist.gain);
+	steer_table2_hold(&f->ret, &d->active_return.target_rad_s, speed_m_s, 1.0);
 	f->damping_scale =
 	        d->active_damping.gain * core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
 	s->ctl_speed_m_s = speed_m_s;
@@ -104,9 +88,9 @@ double steer_eps_control(steer_system *s, double theta_s, double rate_s, double 
 			tas_pa = tas_nm + s->comp_c * st->comp_rate_nm_s; /* C(s) T_TAS, see top */
 	}
 	if (on & STEER_ON_ASSIST)
-		t += steer_table_eval(&f->boost, tas_pa); /* eq. 15, times assist.gain */
+		t += steer_table2_eval(&f->boost, &d->assist.boost_nm, tas_pa); /* eq. 15 */
 	if (on & STEER_ON_RETURN) {
-		double target = steer_table_eval(&f->ret, theta_s);
+		double target = steer_table2_eval(&f->ret, &d->active_return.target_rad_s, theta_s);
 		t += (target - rate_s) * d->active_return.gain_nm_s_rad *
 		     steer_table_eval(&f->fade, fabs(tas_nm)); /* eq. 16 */
 	}

@@ -5,6 +5,8 @@
 #include "steering.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #define STEER_OFF(s, fx) (((s)->term_off >> (fx)) & 1u)
 
@@ -105,34 +107,26 @@ void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steerin
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 
 /* Table (steer_table) from breakpoints x and values scale * y; n == 1 is held as two equal
- * points. have_inv_dx: t already holds these breakpoints and their 1/dx (a new row of the
- * same table), only the values and slopes are formed. */
+ * points. */
 static inline void steer_table_set(steer_table *t, const double *x, const double *y, int n,
-                                   double scale, int have_inv_dx)
+                                   double scale)
 {
+	t->seg = 0;
 	if (n < 2) {
 		t->n = 2;
 		t->x[0] = x[0];
 		t->x[1] = x[0] + 1.0;
 		t->y[0] = t->y[1] = scale * y[0];
 		t->slope[0] = 0.0;
-		t->inv_dx[0] = 1.0;
-		t->seg = 0;
 		return;
 	}
 	t->n = n;
-	for (int i = 0; i < n; i++)
+	for (int i = 0; i < n; i++) {
+		t->x[i] = x[i];
 		t->y[i] = scale * y[i];
-	if (!have_inv_dx) {
-		for (int i = 0; i < n; i++)
-			t->x[i] = x[i];
-		for (int i = 0; i < n - 1; i++)
-			t->inv_dx[i] = 1.0 / (x[i + 1] - x[i]);
 	}
 	for (int i = 0; i < n - 1; i++)
-		t->slope[i] = (t->y[i + 1] - t->y[i]) * t->inv_dx[i];
-	if (t->seg < 0 || t->seg > n - 2)
-		t->seg = 0;
+		t->slope[i] = (t->y[i + 1] - t->y[i]) / (x[i + 1] - x[i]);
 }
 
 /* Linear interpolation, clamped at the ends (core_lut1_eval's values, to rounding: the
@@ -160,6 +154,110 @@ static inline double steer_table_eval(steer_table *t, double x)
 	return t->y[i] + t->slope[i] * (x - t->x[i]);
 }
 
+/* The x axis of a 2-D table prepared for the sub-step: 1/dx once (steer_fast_derive). */
+static inline void steer_table2_axis(steer_table2 *p, const core_lut2 *t)
+{
+	p->n = t->nx;
+	for (int i = 0; i < t->nx - 1; i++)
+		p->inv_dx[i] = 1.0 / (t->x[i + 1] - t->x[i]);
+	p->seg = 0;
+	p->row_seg = -1;
+}
+
+/* scale times the blend of the two held rows at breakpoint i (core/lut.c's bilinear blend
+ * in y: the rows themselves at fy = 0 and 1) */
+static inline double steer_table2_at(const steer_table2 *p, const core_lut2 *t, int i)
+{
+	const double a = t->z[p->row0 + i], b = t->z[p->row1 + i], fy = p->fy;
+	return p->scale * (fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy);
+}
+
+/* Holds y (steer_prepare): the rows around it, the ends, no segment formed yet. */
+static inline void steer_table2_hold(steer_table2 *p, const core_lut2 *t, double y, double scale)
+{
+	core_lut_seg sy;
+	core_lut2_y_segment(t, y, &sy);
+	p->row0 = sy.i * t->nx;
+	p->row1 = (t->ny > 1 ? sy.i + 1 : sy.i) * t->nx;
+	p->fy = sy.is_nan ? NAN : sy.f;
+	p->scale = scale;
+	p->y_first = steer_table2_at(p, t, 0);
+	p->y_last = steer_table2_at(p, t, t->nx - 1);
+	p->row_seg = -1;
+}
+
+/* core_lut2_eval(t, x, y held) to rounding (the blend in x and y in the other order, by a
+ * slope: a few ulp), clamped at the ends; the search as steer_table_eval. */
+static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, double x)
+{
+	const double *xs = t->x;
+	const int n = p->n;
+	if (n < 2)
+		return isnan(x) ? x : p->y_first;
+	int i = p->seg;
+	if (x < xs[i]) {
+		if (!(x > xs[0]))
+			return p->y_first;
+		do
+			i--;
+		while (x < xs[i]);
+		p->seg = i;
+	} else if (x >= xs[i + 1]) {
+		if (x >= xs[n - 1])
+			return p->y_last;
+		do
+			i++;
+		while (x >= xs[i + 1]);
+		p->seg = i;
+	}
+	if (i != p->row_seg) {
+		const double ya = steer_table2_at(p, t, i), yb = steer_table2_at(p, t, i + 1);
+		p->row_y = ya;
+		p->row_slope = (yb - ya) * p->inv_dx[i];
+		p->row_seg = i;
+	}
+	return p->row_y + p->row_slope * (x - xs[i]);
+}
+
+/*
+ * exp(t) for t <= 0, the Stribeck curve's exp(-(v/vs)^2) (lugre.c's g(v)): t = k ln 2 + r
+ * with k the nearest integer to t / ln 2 (the 1.5 2^52 shift rounds it, in round to
+ * nearest) and ln 2 split in two (ln2_hi has 32 significant bits, so k ln2_hi is exact for
+ * |k| < 2^21), |r| <= ln 2 / 2 = 0.347; e^r by its Taylor series to r^13, whose first term
+ * left out is below 0.347^14 / 14! = 4.2e-18, far under half an ulp of e^r >= 0.707; then
+ * times 2^k (k >= -1010: a normal number). The result is within a few ulp of libm's
+ * (test_steering_fastpath.c), the rounding of the Horner sum; below t = -700 (e^t < 1e-304)
+ * and for NaN, libm.
+ */
+static inline double steer_exp_neg(double t)
+{
+	if (!(t >= -700.0 && t <= 0.0))
+		return exp(t);
+	const double shift = 0x1.8p52, inv_ln2 = 0x1.71547652b82fep0;
+	const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
+	const double kd = (t * inv_ln2 + shift) - shift; /* the nearest integer */
+	const double r = (t - kd * ln2_hi) - kd * ln2_lo;
+	double p = 1.0 / 6227020800.0; /* 1/13! */
+	p = p * r + 1.0 / 479001600.0; /* 1/12! */
+	p = p * r + 1.0 / 39916800.0;  /* 1/11! */
+	p = p * r + 1.0 / 3628800.0;   /* 1/10! */
+	p = p * r + 1.0 / 362880.0;    /* 1/9! */
+	p = p * r + 1.0 / 40320.0;     /* 1/8! */
+	p = p * r + 1.0 / 5040.0;      /* 1/7! */
+	p = p * r + 1.0 / 720.0;       /* 1/6! */
+	p = p * r + 1.0 / 120.0;       /* 1/5! */
+	p = p * r + 1.0 / 24.0;        /* 1/4! */
+	p = p * r + 1.0 / 6.0;         /* 1/3! */
+	p = p * r + 0.5;               /* 1/2! */
+	p = p * r + 1.0;
+	p = p * r + 1.0;
+	const int64_t k = (int64_t)kd;
+	const uint64_t bits = (uint64_t)(k + 1023) << 52; /* 2^k */
+	double scale;
+	memcpy(&scale, &bits, sizeof scale);
+	return p * scale;
+}
+
 /*
  * LuGre for the sub-step: seed 001 eqs. 1-2 as steer_lugre_step (lugre.c), the same
  * physics and the same bristle limit, with the state passed in and out (the caller
@@ -168,6 +266,7 @@ static inline double steer_table_eval(steer_table *t, double x)
  *     written (z + v dt) g / (g + sigma0 dt |v|);
  *   - zmax = g / sigma0 and zdot = (z' - z) / dt use the constants 1/sigma0 and
  *     sigma1/dt (steer_lugre_fast_derive).
+ *   - exp by steer_exp_neg.
  * These round differently from lugre.c, by a few ulp of each quantity;
  * test_steering_fastpath.c bounds the difference against steer_lugre_step.
  * steer_lugre_fast_load adds the load dependence (the rack, load_coeff != 0);
@@ -183,7 +282,7 @@ static inline steer_lugre_out steer_lugre_fast_g(const steer_lugre *l, double z0
 {
 	const double x = v * l->vs_inv, x2 = x * x;
 	/* beyond x2_fc the Stribeck term rounds away (lugre.c) */
-	const double g = x2 > l->x2_fc ? fc : fc + (fs - fc) * exp(-x2); /* seed 001 eq. 1 */
+	const double g = x2 > l->x2_fc ? fc : fc + (fs - fc) * steer_exp_neg(-x2); /* eq. 1 */
 	steer_lugre_out o;
 	if (!(g > 0.0)) {
 		o.z = 0.0;

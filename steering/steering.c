@@ -435,14 +435,12 @@ void steer_fast_derive(steer_system *s)
 		steer_lugre_fast_derive(fr[i], dt);
 	const core_lut1 *fa = &d->active_return.fade, *dm = &d->active_damping.torque_nm,
 	                *bt = &d->assist.boost_n;
-	steer_table_set(&f->fade, fa->x, fa->y, fa->n, 1.0, 0);
-	steer_table_set(&f->damping, dm->x, dm->y, dm->n, 1.0, 0);
-	steer_table_set(&f->boost_twist, bt->x, bt->y, bt->n, d->assist.gain, 0);
-	/* the speed rows' breakpoints do not move: their 1/dx once, then only the rows */
-	const core_lut2 *bn = &d->assist.boost_nm, *rt = &d->active_return.target_rad_s;
-	static const double zero[CORE_LUT_MAX];
-	steer_table_set(&f->boost, bn->x, zero, bn->nx, 1.0, 0);
-	steer_table_set(&f->ret, rt->x, zero, rt->nx, 1.0, 0);
+	steer_table_set(&f->fade, fa->x, fa->y, fa->n, 1.0);
+	steer_table_set(&f->damping, dm->x, dm->y, dm->n, 1.0);
+	steer_table_set(&f->boost_twist, bt->x, bt->y, bt->n, d->assist.gain);
+	/* the EPS tables of the speed: their x axes once */
+	steer_table2_axis(&f->boost, &d->assist.boost_nm);
+	steer_table2_axis(&f->ret, &d->active_return.target_rad_s);
 	s->ctl_speed_ok = 0;
 	f->prepared = 0;
 	steer_fast_flags(s);

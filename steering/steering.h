@@ -249,9 +249,22 @@ typedef struct steer_table {
 	int seg; /* segment of the last evaluation, in [0, n - 2] */
 	double x[CORE_LUT_MAX];
 	double y[CORE_LUT_MAX];
-	double slope[CORE_LUT_MAX];  /* (y[i+1] - y[i]) / (x[i+1] - x[i]) */
-	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
+	double slope[CORE_LUT_MAX]; /* (y[i+1] - y[i]) / (x[i+1] - x[i]) */
 } steer_table;
+
+/* A 2-D table (core_lut2) at a y held over the sub-steps (the EPS tables at the vehicle
+ * speed, steer_prepare): the blend between the two rows around y is formed for the
+ * segment in x that is evaluated, once, and kept while the evaluations stay in it. */
+typedef struct steer_table2 {
+	int n;                  /* x breakpoints (nx of the table) */
+	int seg;                /* x segment of the last evaluation: where the next search starts */
+	int row_seg;            /* the segment row_y, row_slope belong to; -1: none yet */
+	int row0, row1;         /* offsets of the two rows around y in the table's z */
+	double fy, scale;       /* fraction between the rows; factor on every value */
+	double y_first, y_last; /* the values at x[0] and x[n-1] (the clamped ends) */
+	double row_y, row_slope;     /* value at x[row_seg] and slope along that segment */
+	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
+} steer_table2;
 
 /* What the sub-step needs, formed once: from the def and the terms at init
  * (steer_init, steer_set_terms_off), and from the inputs held over a vehicle step
@@ -269,7 +282,7 @@ typedef struct steer_fast {
 	steer_drive mode;
 	steer_feedback feedback;
 	double inv_j2;                 /* 1 / j[2] at the prepare (the vehicle sets j[2]) */
-	steer_table boost, ret;        /* EPS tables at the speed: boost (times the gain), return */
+	steer_table2 boost, ret;       /* EPS tables at the speed: boost (times the gain), return */
 	double damping_scale;          /* active_damping.gain * speed_scale(speed) */
 	double kp_sin, kp_cos;         /* jacking torque = kp_sin sin(delta) - kp_cos cos(delta) */
 	double kp_caster, kp_aligning; /* Ml, Ma (seed 002 eqs. 6.7, 6.8) */

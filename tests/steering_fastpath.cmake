@@ -1,5 +1,8 @@
 # The steering sub-step's fast paths (core/lut.c, steering/lugre.c, the EPS tables' speed
-# parts in steering/eps_control.c) against their reference formulas, bit for bit.
+# parts in steering/eps_control.c) against their reference formulas, bit for bit; the
+# sub-step's own forms (steering/steer_private.h: exp, sin/cos, prepared tables, LuGre)
+# against libm, core/lut.c and lugre.c within stated bounds; steer_prepare + steer_substep
+# against steer_step, bit for bit.
 steerlab_add_test_program(test_steering_fastpath
 	SOURCES test_steering_fastpath.c
 	LIBS steerlab_steering steerlab_core
@@ -9,4 +12,9 @@ steerlab_add_test_program(test_steering_fastpath
 		lut2_y_segment_reuse_is_exact
 		eps_speed_parts_reuse_is_exact
 		lugre_matches_formula_bitwise
+		exp_neg_matches_libm
+		sincos_matches_libm
+		prepared_tables_match_lut
+		lugre_fast_matches_step
+		prepared_substeps_match_step
 )

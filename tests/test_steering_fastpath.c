@@ -5,6 +5,7 @@
  * exp() at every call. A difference in a single bit fails.
  */
 #include "lut.h"
+#include "steer_private.h"
 #include "steering.h"
 #include "test.h"
 
@@ -337,11 +338,269 @@ static int lugre_matches_formula_bitwise(void)
 	return 0;
 }
 
+/* ---- the sub-step's own fast forms (steer_private.h) against libm and core/lut.c ---- */
+
+/* exp(t), t in [-746, 0]: within 4 ulp of libm's (the rounding of the Horner sum; the
+ * series' truncation is 4e-18 relative), exactly 1 at 0, and libm's below -700. */
+static int exp_neg_matches_libm(void)
+{
+	double worst = 0.0;
+	for (int k = 0; k <= 400000; k++) {
+		double t = k < 200000 ? -40.0 * k / 200000.0 : -746.0 * rnd();
+		if (k % 1000 == 7)
+			t = -(double)(k % 700); /* integers: r near 0 */
+		double a = steer_exp_neg(t), b = exp(t);
+		if (t < -700.0) { /* libm's */
+			ENSURE(same_bits(a, b));
+			continue;
+		}
+		double rel = fabs(a - b) / b;
+		worst = fmax(worst, rel);
+		if (!(rel <= 4.0 * DBL_EPSILON)) {
+			printf("exp(%.17g): %.17g vs libm %.17g (%.3g relative)\n", t, a, b, rel);
+			ENSURE(0);
+		}
+	}
+	ENSURE(steer_exp_neg(0.0) == 1.0 && steer_exp_neg(-0.0) == 1.0);
+	ENSURE(same_bits(steer_exp_neg(-720.0), exp(-720.0)));
+	ENSURE(isnan(steer_exp_neg(NAN)));
+	printf("largest relative difference %.3g (%.2f ulp)\n", worst, worst / DBL_EPSILON);
+	return 0;
+}
+
+/* sin and cos of a road-wheel angle: within 4e-16 of libm's inside +-0.8 rad, libm's
+ * beyond. */
+static int sincos_matches_libm(void)
+{
+	double worst = 0.0;
+	for (int k = 0; k <= 200000; k++) {
+		double x = -0.8 + 1.6 * k / 200000.0;
+		double s, c;
+		steer_sincos(x, &s, &c);
+		double ds = fabs(s - sin(x)), dc = fabs(c - cos(x));
+		worst = fmax(worst, fmax(ds, dc));
+		if (!(ds <= 4e-16 && dc <= 4e-16)) {
+			printf("x %.17g: sin %.17g vs %.17g, cos %.17g vs %.17g\n", x, s, sin(x), c,
+			       cos(x));
+			ENSURE(0);
+		}
+	}
+	double s, c;
+	steer_sincos(1.3, &s, &c);
+	ENSURE(same_bits(s, sin(1.3)) && same_bits(c, cos(1.3)));
+	steer_sincos(0.0, &s, &c);
+	ENSURE(s == 0.0 && c == 1.0);
+	printf("largest difference %.3g\n", worst);
+	return 0;
+}
+
+/* The prepared tables (steer_table, steer_table2) give core/lut.c's values to within a
+ * few ulp of the table's range, exactly at and beyond the ends, NaN for NaN, wherever the
+ * last evaluation left the cached segment. */
+static int prepared_tables_match_lut(void)
+{
+	for (int n = 1; n <= CORE_LUT_MAX; n++)
+		for (int trial = 0; trial < 10; trial++) {
+			double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+			axis(x, n, trial % 2);
+			double range = 0.0;
+			for (int i = 0; i < n; i++) {
+				y[i] = -10.0 + 20.0 * rnd();
+				range = fmax(range, fabs(y[i]));
+			}
+			core_lut1 t;
+			core_err e;
+			ENSURE(core_lut1_set(&t, x, y, n, &e) == CORE_OK);
+			steer_table p;
+			steer_table_set(&p, x, y, n, 1.0);
+			double q[3 * CORE_LUT_MAX + 50];
+			int nq = queries(x, n, q);
+			for (int rep = 0; rep < 3; rep++) /* the cache left anywhere */
+				for (int k = 0; k < nq; k++) {
+					int j = rep == 1 ? nq - 1 - k : rep == 2 ? (k * 7) % nq : k;
+					double a = steer_table_eval(&p, q[j]),
+					       b = core_lut1_eval(&t, q[j]);
+					if (isnan(b)) {
+						ENSURE(isnan(a));
+						continue;
+					}
+					int end = !(q[j] > x[0]) || q[j] >= x[n - 1];
+					if (end ? !same_bits(a + 0.0, b + 0.0)
+					        : !(fabs(a - b) <= 8.0 * DBL_EPSILON * range)) {
+						printf("n %d x %.17g: %.17g vs %.17g\n", n, q[j], a,
+						       b);
+						ENSURE(0);
+					}
+				}
+		}
+	static const int sizes[][2] = {{1, 1}, {1, 5}, {6, 1}, {2, 2}, {15, 6}, {7, 4}, {32, 32}};
+	for (size_t sz = 0; sz < sizeof sizes / sizeof sizes[0]; sz++) {
+		int nx = sizes[sz][0], ny = sizes[sz][1];
+		double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+		static double z[CORE_LUT_MAX * CORE_LUT_MAX];
+		axis(x, nx, 0);
+		axis(y, ny, 1);
+		for (int i = 0; i < nx * ny; i++)
+			z[i] = -100.0 + 200.0 * rnd();
+		static core_lut2 t;
+		core_err e;
+		ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
+		static steer_table2 p;
+		steer_table2_axis(&p, &t);
+		double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+		int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+		for (int j = 0; j < nqy; j++) {
+			const double scale = j % 3 == 0 ? 1.0 : 0.7;
+			steer_table2_hold(&p, &t, qy[j], scale);
+			for (int i = 0; i < nqx; i++) {
+				double a = steer_table2_eval(&p, &t, qx[(i * 5) % nqx]);
+				double b = scale * core_lut2_eval(&t, qx[(i * 5) % nqx], qy[j]);
+				if (isnan(b)) {
+					ENSURE(isnan(a));
+					continue;
+				}
+				if (!(fabs(a - b) <= 16.0 * DBL_EPSILON * 100.0)) {
+					printf("%dx%d at (%.17g, %.17g): %.17g vs %.17g\n", nx, ny,
+					       qx[(i * 5) % nqx], qy[j], a, b);
+					ENSURE(0);
+				}
+			}
+		}
+	}
+	return 0;
+}
+
+/* The sub-step's LuGre (steer_lugre_fast, one division) against steer_lugre_step over
+ * the sweep of lugre_matches_formula_bitwise: the same bristle state and force to
+ * rounding, each element run on its own state. Bound: 1e-12 of the largest force the
+ * element can give (Fs + load share + sigma1 / dt * zmax + sigma2 |v|), a pN on the
+ * rack's 300 N. */
+static int lugre_fast_matches_step(void)
+{
+	const double dt = 1e-4;
+	double worst = 0.0;
+	for (size_t c = 0; c < sizeof fr / sizeof fr[0]; c++) {
+		const double *p = fr[c];
+		steer_lugre l;
+		if (p[6] != 0.0) {
+			steer_rack_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
+			steer_lugre_init_rack(&l, &d);
+		} else {
+			steer_rot_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5]};
+			steer_lugre_init_rot(&l, &d);
+		}
+		steer_lugre_fast_derive(&l, dt);
+		double zf = 0.0;
+		for (int k = 0; k < 20000; k++) {
+			double u = k < 10000 ? 12.0 * rnd() : 40.0 * rnd() - 20.0;
+			if (k % 200 < 50) /* slow stretches: the bristles carry the load */
+				u = 0.05 * sin(0.01 * k);
+			double v = (k & 1 && k % 200 >= 50 ? -u : u) * p[2];
+			if (k % 97 == 0)
+				v = 0.0;
+			double load = p[6] != 0.0 && k % 3 ? 5000.0 * (rnd() - 0.5) : 0.0;
+			const double z0 = zf;
+			steer_lugre_out o = p[6] != 0.0 ? steer_lugre_fast_load(&l, z0, v, load, dt)
+			                                : steer_lugre_fast(&l, z0, v, dt);
+			l.z = z0;
+			double f = steer_lugre_step(&l, v, load, dt);
+			double gmax = fmax(p[0], p[1]) + p[6] * fabs(load);
+			double fmax_ = gmax * (1.0 + p[4] / (p[3] * dt)) + p[5] * fabs(v) + 1e-300;
+			if (!(fabs(o.f - f) <= 1e-12 * fmax_) ||
+			    !(fabs(o.z - l.z) <= 1e-12 * (gmax / p[3] + 1e-300))) {
+				printf("case %zu step %d v %.17g: F %.17g vs %.17g, z %.17g vs "
+				       "%.17g\n",
+				       c, k, v, o.f, f, o.z, l.z);
+				ENSURE(0);
+			}
+			zf = o.z;
+			worst = fmax(worst, fabs(o.f - f) / fmax_);
+		}
+	}
+	printf("largest force difference %.3g of the element's largest force\n", worst);
+	return 0;
+}
+
+/* steer_prepare once, then steer_substep at each of 10 sub-steps, is steer_step at every
+ * sub-step, bit for bit: both kinds and layouts, both drives, both feedbacks, every
+ * effect on, the speed and the tyre loads changing from one group of 10 to the next. */
+static int prepared_substeps_match_step(void)
+{
+	steer_def defs[3] = {steer_default_def(STEER_EPS), steer_default_def(STEER_EPS),
+	                     steer_default_def(STEER_HYDRAULIC)};
+	defs[1].layout = STEER_LAYOUT_ADDED_SENSOR;
+	defs[0].column.cardan.ratio_amplitude = 0.03;
+	static steer_system a, b;
+	for (int k = 0; k < 3; k++)
+		for (int mode = 0; mode < 2; mode++)
+			for (int fb = 0; fb < 2; fb++) {
+				steer_init(&a, &defs[k]);
+				steer_init(&b, &defs[k]);
+				steer_input in;
+				memset(&in, 0, sizeof in);
+				in.mode = (steer_drive)mode;
+				in.feedback = (steer_feedback)fb;
+				steer_output oa, ob;
+				memset(&oa, 0, sizeof oa);
+				double tmax = 0.0, rmax = 0.0; /* the run moved */
+				for (int i = 0; i < 20000; i++) {
+					double t = i * defs[k].dt_s,
+					       tv = (i / 10) * 10 * defs[k].dt_s;
+					if (i % 10 == 0) {
+						in.speed_m_s = 22.0 + 8.0 * sin(0.9 * tv);
+						in.fz_n[0] = 4200.0 + 300.0 * sin(3.0 * tv);
+						in.fz_n[1] = 3900.0;
+						in.fy_n[0] = in.fy_n[1] = 1500.0 * sin(2.0 * tv);
+						in.mz_nm[0] = in.mz_nm[1] = -30.0 * sin(2.0 * tv);
+						in.driver_torque_nm =
+						        3.0 * sin(2.0 * CORE_PI * 0.7 * tv);
+						in.sw_rate_rad_s =
+						        2.0 * cos(2.0 * CORE_PI * 0.5 * tv);
+						in.rack_force_n = -40000.0 * oa.rack_pos_m;
+						ENSURE(steer_prepare(&a, &in) == CORE_OK);
+					}
+					in.sw_angle_rad = 0.6 * sin(2.0 * CORE_PI * 0.5 * t);
+					in.rack_force_n += 1.0;
+					ENSURE(steer_substep(&a, &in, &oa) == CORE_OK);
+					ENSURE(steer_step(&b, &in, &ob) == CORE_OK);
+					if (memcmp(&oa, &ob, sizeof oa)) {
+						printf("def %d mode %d feedback %d step %d "
+						       "differs\n",
+						       k, mode, fb, i);
+						ENSURE(0);
+					}
+					tmax = fmax(tmax, fabs(oa.sw_torque_nm));
+					rmax = fmax(rmax, fabs(oa.rack_pos_m));
+				}
+				ENSURE(tmax > 0.5 && rmax > 1e-3);
+			}
+	/* a sub-step before any prepare, and a prepare with a bad held input, are refused;
+	 * the refused prepare leaves the last one in force */
+	steer_init(&a, &defs[0]);
+	steer_input in = {.mode = STEER_DRIVE_TORQUE, .driver_torque_nm = 1.0};
+	steer_output o;
+	ENSURE(steer_substep(&a, &in, &o) == CORE_EINVAL);
+	ENSURE(steer_prepare(&a, &in) == CORE_OK);
+	steer_input bad = in;
+	bad.speed_m_s = NAN;
+	ENSURE(steer_prepare(&a, &bad) == CORE_EINVAL);
+	ENSURE(steer_substep(&a, &in, &o) == CORE_OK);
+	bad = in;
+	bad.driver_torque_nm = INFINITY;
+	ENSURE(steer_substep(&a, &bad, &o) == CORE_EINVAL && o.sw_torque_nm == 0.0);
+	return 0;
+}
+
 static const test_case cases[] = {
         {"lut1_matches_bisection", lut1_matches_bisection},
         {"lut2_matches_bisection", lut2_matches_bisection},
         {"lut2_y_segment_reuse_is_exact", lut2_y_segment_reuse_is_exact},
         {"eps_speed_parts_reuse_is_exact", eps_speed_parts_reuse_is_exact},
         {"lugre_matches_formula_bitwise", lugre_matches_formula_bitwise},
+        {"exp_neg_matches_libm", exp_neg_matches_libm},
+        {"sincos_matches_libm", sincos_matches_libm},
+        {"prepared_tables_match_lut", prepared_tables_match_lut},
+        {"lugre_fast_matches_step", lugre_fast_matches_step},
+        {"prepared_substeps_match_step", prepared_substeps_match_step},
 };
 TEST_MAIN(cases)
