@@ -365,7 +365,9 @@ int steer_step(steer_system *s, const steer_input *in, steer_output *out);
  * steer_substep reads only what may change between sub-steps: sw_angle_rad and
  * sw_rate_rad_s (angle drive) or driver_torque_nm (torque drive), and rack_force_n
  * (rack-force feedback); errors as steer_step (CORE_EINVAL also before any prepare).
- * Both the same bits as steer_step at every sub-step with the same inputs. */
+ * A term_off written directly (not by steer_set_terms_off) takes effect at the next
+ * prepare. The pair gives the same bits as steer_step at every sub-step with the same
+ * inputs. */
 int steer_prepare(steer_system *s, const steer_input *in);
 int steer_substep(steer_system *s, const steer_input *in, steer_output *out);
 
