@@ -1392,6 +1392,172 @@ static int forces_match_reference_grid(void)
 	return 0;
 }
 
+/* ---- the kernels and the batch (tire_math.h, tire_batch.c) ---- */
+
+/* distance in units in the last place of the reference (libm) */
+static double ulp_diff(double a, double ref)
+{
+	if (a == ref)
+		return 0.0;
+	if (!isfinite(a) || !isfinite(ref))
+		return INFINITY;
+	double u = nextafter(fabs(ref), INFINITY) - fabs(ref);
+	return fabs(a - ref) / u;
+}
+
+/* Each kernel within 4 ulp of glibc over its range in the tyre and beyond
+ * (the bound tire_math.h states), at 400001 points per kernel, plus the
+ * special values. */
+static int math_kernels_match_libm(void)
+{
+	struct {
+		const char *name;
+		double (*k)(double);
+		double (*ref)(double);
+		double lo, hi;
+		int tan_spread; /* sample x = tan(u): all magnitudes */
+	} ks[] = {
+	        {"atan", veh_tire_k_atan, atan, -1.5707, 1.5707, 1},
+	        {"atan (small)", veh_tire_k_atan, atan, -3.0, 3.0, 0},
+	        {"sin", veh_tire_k_sin, sin, -20.0, 20.0, 0},
+	        {"cos", veh_tire_k_cos, cos, -20.0, 20.0, 0},
+	        {"sin (far)", veh_tire_k_sin, sin, -1e5, 1e5, 0},
+	        {"cos (far)", veh_tire_k_cos, cos, -1e5, 1e5, 0},
+	        {"expm1", veh_tire_k_expm1, expm1, -40.0, 40.0, 0},
+	        {"expm1 (small)", veh_tire_k_expm1, expm1, -1e-3, 1e-3, 0},
+	        {"exp", veh_tire_k_exp, exp, -700.0, 700.0, 0},
+	        {"tanh", veh_tire_k_tanh, tanh, -25.0, 25.0, 0},
+	        {"tanh (small)", veh_tire_k_tanh, tanh, -1e-3, 1e-3, 0},
+	};
+	const int n = 400001;
+	for (size_t j = 0; j < sizeof ks / sizeof ks[0]; j++) {
+		double worst = 0.0, at = 0.0;
+		for (int i = 0; i < n; i++) {
+			double u = ks[j].lo + (ks[j].hi - ks[j].lo) * i / (n - 1);
+			double x = ks[j].tan_spread ? tan(u) : u;
+			double e = ulp_diff(ks[j].k(x), ks[j].ref(x));
+			if (e > worst) {
+				worst = e;
+				at = x;
+			}
+		}
+		if (!(worst <= 4.0))
+			printf("%s: %.2f ulp at x = %.17g\n", ks[j].name, worst, at);
+		ENSURE(worst <= 4.0);
+	}
+	/* special values */
+	ENSURE(veh_tire_k_atan(INFINITY) == atan(INFINITY));
+	ENSURE(veh_tire_k_atan(-INFINITY) == -atan(INFINITY));
+	ENSURE(same_bits(veh_tire_k_atan(-0.0), -0.0));
+	ENSURE(veh_tire_k_atan(1e-300) == 1e-300);
+	ENSURE(isnan(veh_tire_k_atan(NAN)) && isnan(veh_tire_k_sin(NAN)) &&
+	       isnan(veh_tire_k_expm1(NAN)) && isnan(veh_tire_k_tanh(NAN)));
+	ENSURE(veh_tire_k_expm1(1e-300) == 1e-300 && veh_tire_k_tanh(-1e-300) == -1e-300);
+	ENSURE(veh_tire_k_tanh(30.0) == 1.0 && veh_tire_k_tanh(-30.0) == -1.0);
+	ENSURE(ulp_diff(veh_tire_k_sin(3e6), sin(3e6)) <= 1.0); /* the libm fallback */
+	return 0;
+}
+
+static int outputs_equal(const veh_tire_output *a, const veh_tire_output *b)
+{
+	return !memcmp(a, b, sizeof *a);
+}
+
+/* veh_tire_forces4 (AVX2 where the CPU has it, and the portable build) gives
+ * each of four different tyres what veh_tire_forces gives it, bit for bit:
+ * every point of the reference grid (6 tyre variants: MF with the ellipse and
+ * with the weighting functions, saturation 0, linear; airborne and rolling
+ * backwards), three steps each, the four lanes holding four variants at
+ * once; then non-finite input and a failing result in one lane only. */
+static int batch_equals_single_tyre(void)
+{
+	veh_tire_def defs[TIRE_GRID_DEFS];
+	for (int k = 0; k < TIRE_GRID_DEFS; k++)
+		defs[k] = tire_grid_def(k);
+	int n = tire_grid_points();
+	int compared = 0;
+	for (int path = 0; path < 2; path++)
+		for (int i0 = 0; i0 + 4 <= n; i0 += 4) {
+			veh_tire_input in[4];
+			const veh_tire_def *lane_def[4];
+			veh_tire_state st1[4], st4[4];
+			for (int w = 0; w < 4; w++) {
+				/* lane w: the input of point i0 + w, on variant (variant + w) */
+				int k = tire_grid_input(i0 + w, &in[w]);
+				lane_def[w] = &defs[(k + (i0 / 4 + w)) % TIRE_GRID_DEFS];
+				veh_tire_state_init(&st1[w]);
+				veh_tire_state_init(&st4[w]);
+			}
+			veh_tire_pack4 pk;
+			veh_tire_pack4_init(&pk, lane_def);
+			for (int step = 0; step < 3; step++) {
+				veh_tire_output o1[4], o4[4];
+				int rc1 = 0, mask = -1;
+				for (int w = 0; w < 4; w++)
+					if (veh_tire_forces(lane_def[w], &st1[w], &in[w], &o1[w]))
+						rc1 |= 1 << w;
+				int rc4 = path ? veh_tire_forces4_portable(&pk, st4, in, o4, &mask)
+				               : veh_tire_forces4(&pk, st4, in, o4, &mask);
+				ENSURE(mask == rc1 && (rc4 != CORE_OK) == (rc1 != 0));
+				for (int w = 0; w < 4; w++) {
+					if (!outputs_equal(&o1[w], &o4[w]) ||
+					    !same_bits(st1[w].lat_deflection_m,
+					               st4[w].lat_deflection_m) ||
+					    !same_bits(st1[w].long_deflection_m,
+					               st4[w].long_deflection_m)) {
+						printf("path %d point %d lane %d step %d: fy %.17g "
+						       "vs "
+						       "%.17g\n",
+						       path, i0 + w, w, step, o1[w].fy_n,
+						       o4[w].fy_n);
+						ENSURE(0);
+					}
+					compared++;
+				}
+				/* the next step from slightly changed inputs */
+				for (int w = 0; w < 4; w++)
+					in[w].vy_m_s += 0.01 * (w + 1);
+			}
+		}
+	ENSURE(compared == 2 * 3 * (n / 4) * 4);
+
+	/* one bad lane: NaN speed in lane 2, the others unaffected */
+	const veh_tire_def *four[4] = {&defs[0], &defs[2], &defs[4], &defs[1]};
+	veh_tire_pack4 pk;
+	veh_tire_pack4_init(&pk, four);
+	veh_tire_input in[4];
+	veh_tire_state st[4], st1[4];
+	veh_tire_output o[4], o1;
+	for (int w = 0; w < 4; w++) {
+		in[w] = rolling_input(four[w], 20.0, 0.5 * w, 3000.0);
+		st[w].lat_deflection_m = st1[w].lat_deflection_m = 0.001 * w;
+		st[w].long_deflection_m = st1[w].long_deflection_m = -0.0005 * w;
+	}
+	in[2].vx_m_s = NAN;
+	int mask = 0;
+	ENSURE(veh_tire_forces4(&pk, st, in, o, &mask) == CORE_ENUM);
+	ENSURE(mask == (1 << 2));
+	for (int w = 0; w < 4; w++) {
+		int rc = veh_tire_forces(four[w], &st1[w], &in[w], &o1);
+		ENSURE((rc != CORE_OK) == (w == 2));
+		ENSURE(outputs_equal(&o[w], &o1));
+		ENSURE(same_bits(st[w].lat_deflection_m, st1[w].lat_deflection_m));
+	}
+	ENSURE(o[2].fx_n == 0.0 && o[2].fz_n == 0.0 && st[2].lat_deflection_m == 0.002);
+	/* an infinite load in lane 0 (finite input, non-finite result): refused
+	 * there, state reset, as the single tyre does */
+	for (int w = 0; w < 4; w++)
+		in[w] = rolling_input(four[w], 20.0, 0.5 * w, 3000.0);
+	in[0].fz_n = 1e308;
+	in[0].vy_m_s = 3.0;
+	veh_tire_state s1 = st[0];
+	int rc1 = veh_tire_forces(four[0], &s1, &in[0], &o1);
+	ENSURE(veh_tire_forces4(&pk, st, in, o, &mask) == (rc1 ? CORE_ENUM : CORE_OK));
+	ENSURE(mask == (rc1 ? 1 : 0));
+	ENSURE(outputs_equal(&o[0], &o1) && same_bits(s1.lat_deflection_m, st[0].lat_deflection_m));
+	return 0;
+}
+
 static const test_case cases[] = {
         {"linear_force_is_k_alpha_with_iso_sign", linear_force_is_k_alpha_with_iso_sign},
         {"linear_saturation_limits_force", linear_saturation_limits_force},
@@ -1429,6 +1595,8 @@ static const test_case cases[] = {
         {"road_from_params", road_from_params},
         {"contact_geometry_on_flat_road", contact_geometry_on_flat_road},
         {"forces_match_reference_grid", forces_match_reference_grid},
+        {"math_kernels_match_libm", math_kernels_match_libm},
+        {"batch_equals_single_tyre", batch_equals_single_tyre},
 };
 
 TEST_MAIN(cases)

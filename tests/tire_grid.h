@@ -96,9 +96,8 @@ static inline int tire_grid_points(void)
 	       TIRE_GRID_N(tire_grid_gamma) * TIRE_GRID_N(tire_grid_mu);
 }
 
-/* Grid point i: the tyre variant (*def_k) and its outputs after three steps. Returns the
- * last step's result code. */
-static inline int tire_grid_eval(int i, int *def_k, double out[TIRE_GRID_OUT])
+/* Grid point i: the tyre variant (returned) and its input. */
+static inline int tire_grid_input(int i, veh_tire_input *in)
 {
 	int r = i;
 	int imu = r % TIRE_GRID_N(tire_grid_mu);
@@ -113,23 +112,31 @@ static inline int tire_grid_eval(int i, int *def_k, double out[TIRE_GRID_OUT])
 	r /= TIRE_GRID_N(tire_grid_alpha);
 	int iv = r % TIRE_GRID_N(tire_grid_vx);
 	r /= TIRE_GRID_N(tire_grid_vx);
-	*def_k = r;
 	veh_tire_def d = tire_grid_def(r);
+	memset(in, 0, sizeof *in);
+	double vx = tire_grid_vx[iv];
+	in->vx_m_s = vx;
+	in->vy_m_s = fabs(vx) * tan(tire_grid_alpha[ia]);
+	in->omega_rad_s = (vx + fabs(vx) * tire_grid_kappa[ik]) / (d.unloaded_radius_m - 0.005);
+	in->use_penetration = (ifz & 1) == 0;
+	in->fz_n = tire_grid_fz[ifz];
+	in->penetration_m = tire_grid_fz[ifz] / d.vertical_stiffness_n_m;
+	in->penetration_rate_m_s = 0.01 * (ifz - 1);
+	in->camber_rad = tire_grid_gamma[ig];
+	in->mu_scale = tire_grid_mu[imu];
+	in->dt_s = 1e-3;
+	return r;
+}
+
+/* Grid point i: the tyre variant (*def_k) and its outputs after three steps. Returns the
+ * last step's result code. */
+static inline int tire_grid_eval(int i, int *def_k, double out[TIRE_GRID_OUT])
+{
+	veh_tire_input in;
+	*def_k = tire_grid_input(i, &in);
+	veh_tire_def d = tire_grid_def(*def_k);
 	veh_tire_state st;
 	veh_tire_state_init(&st);
-	veh_tire_input in;
-	memset(&in, 0, sizeof in);
-	double vx = tire_grid_vx[iv];
-	in.vx_m_s = vx;
-	in.vy_m_s = fabs(vx) * tan(tire_grid_alpha[ia]);
-	in.omega_rad_s = (vx + fabs(vx) * tire_grid_kappa[ik]) / (d.unloaded_radius_m - 0.005);
-	in.use_penetration = (ifz & 1) == 0;
-	in.fz_n = tire_grid_fz[ifz];
-	in.penetration_m = tire_grid_fz[ifz] / d.vertical_stiffness_n_m;
-	in.penetration_rate_m_s = 0.01 * (ifz - 1);
-	in.camber_rad = tire_grid_gamma[ig];
-	in.mu_scale = tire_grid_mu[imu];
-	in.dt_s = 1e-3;
 	veh_tire_output o;
 	int rc = 0;
 	for (int step = 0; step < 3; step++)

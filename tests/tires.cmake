@@ -37,6 +37,8 @@ steerlab_add_test_program(test_tires
 		road_from_params
 		contact_geometry_on_flat_road
 		forces_match_reference_grid
+		math_kernels_match_libm
+		batch_equals_single_tyre
 )
 # count the allocations of the steerlab code (step_allocates_nothing)
 target_link_options(test_tires PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)

@@ -6,12 +6,16 @@
 add_library(steerlab_tires STATIC
 	tire_linear.c
 	tire_mf.c
+	tire_batch.c
 	tir_file.c
 	tire_effects.c
 	road.c
 )
 target_include_directories(steerlab_tires PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(steerlab_tires PUBLIC steerlab_core ${M_LIB})
+# tire_batch.c: four-double vectors between its own static functions only (no ABI
+# to keep); with link-time optimisation GCC repeats its -Wpsabi note at the link
+target_link_options(steerlab_tires INTERFACE -Wno-psabi)
 
 add_library(steerlab_vehicle STATIC
 	# multibody vehicle (engine)

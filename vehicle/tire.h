@@ -180,6 +180,29 @@ typedef struct veh_tire_output {
 int veh_tire_forces(const veh_tire_def *def, veh_tire_state *state, const veh_tire_input *in,
                     veh_tire_output *out);
 
+/* ---- Four tyres at once (tire_batch.c) ----
+ *
+ * veh_tire_forces4() steps four tyres (any mix of models and .tir data) as
+ * the lanes of a vector: each tyre's result equals veh_tire_forces() on it,
+ * bit for bit. The tyres' coefficients are packed once, in caller memory;
+ * pack again whenever a def changes. */
+#define VEH_TIRE_PACK_DOUBLES 136
+typedef struct veh_tire_pack4 {
+	double c[VEH_TIRE_PACK_DOUBLES][4]; /* coefficient columns, one per tyre */
+	long long is_mf[4];                 /* -1: model VEH_TIRE_MF */
+	long long comb_mf[4];               /* -1: combined VEH_TIRE_COMBINED_MF */
+} veh_tire_pack4;
+
+void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4]);
+/* Returns CORE_OK, or CORE_ENUM when some tyre met non-finite input or gave a
+ * non-finite result (that tyre as veh_tire_forces() leaves it); *bad_mask
+ * (may be NULL) gets bit w set for each such tyre w. */
+int veh_tire_forces4(const veh_tire_pack4 *p, veh_tire_state st[4], const veh_tire_input in[4],
+                     veh_tire_output out[4], int *bad_mask);
+/* The same without the AVX2 clone (the portable vector build), for tests. */
+int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
+                              const veh_tire_input in[4], veh_tire_output out[4], int *bad_mask);
+
 /* Pure-slip curves of the MF (no relaxation, no combined slip), in ISO signs:
  * Fy(alpha) < 0 for alpha > 0. For tests and plots. */
 double veh_tire_mf_fy(const veh_tire_def *def, double alpha_rad, double fz_n, double gamma_rad,
@@ -198,6 +221,15 @@ void veh_tire_mf_eval_values(const veh_tire_def *def, double fz_n, double gamma_
 /* Cornering stiffness (N/rad, positive) the model has at this load: K for
  * linear, BCD for MF. Used for the single-track check. */
 double veh_tire_cornering_stiffness(const veh_tire_def *def, double fz_n);
+
+/* The tyre's own transcendental kernels (tire_math.h: ranges and error
+ * bounds), exported for the tests that hold them to libm. */
+double veh_tire_k_atan(double x);
+double veh_tire_k_sin(double x);
+double veh_tire_k_cos(double x);
+double veh_tire_k_expm1(double x);
+double veh_tire_k_exp(double x);
+double veh_tire_k_tanh(double x);
 
 /* ---- Contact geometry: wheel on a road point ---- */
 

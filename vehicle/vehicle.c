@@ -55,6 +55,7 @@ struct veh {
 	steer_output so;
 	veh_tire_state ts[4];
 	const veh_tire_def *tire[4];
+	veh_tire_pack4 tire_pack; /* the four tyres' coefficients, for veh_tire_forces4 */
 	veh_tire_output to[4];
 	veh_wheel_state ws[4]; /* read after each multibody step, used by the next tyre pass */
 	veh_state st;
@@ -340,6 +341,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		v->tire[w] = w < 2 ? &v->def.front.tire : &v->def.rear.tire;
 		v->to[w].fz_n = axle_static_fz(&v->def, w < 2);
 	}
+	veh_tire_pack4_init(&v->tire_pack, v->tire);
 	veh_mb_info mi;
 	veh_mb_get_info(v->mb, &mi);
 	v->info.engine = eng_kind_name(kind);
@@ -521,41 +523,46 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	const double dt = d->dt_s;
 	if (!isfinite(in->steer_angle_rad) || !isfinite(in->steer_torque_nm))
 		return fail(v, e, CORE_EINVAL, "steering input is not finite");
-	/* 1-3: tyres on the road, forces at the contact patch */
+	/* 1-3: tyres on the road, forces at the contact patch; the four tyres
+	 * in one pass (veh_tire_forces4: each tyre's veh_tire_forces, bit for bit) */
 	double drag = 0.5 * d->air_density_kg_m3 * d->drag_area_m2 * v->st.speed_mps *
 	              fabs(v->st.speed_mps);
+	veh_tire_contact tc[4];
+	veh_tire_input ti[4];
 	for (int w = 0; w < 4; w++) {
-		const veh_wheel_state *wsp = &v->ws[w]; /* the state read after the last step */
-		const veh_wheel_state ws = *wsp;
-		const veh_tire_def *td = v->tire[w];
+		const veh_wheel_state *ws = &v->ws[w]; /* the state read after the last step */
 		veh_road_point rp;
-		veh_road_query(&d->road, ws.centre_m[0], ws.centre_m[1], &rp);
-		veh_tire_contact c;
-		veh_tire_contact_compute(&rp, ws.centre_m[0], ws.centre_m[1], ws.centre_m,
-		                         ws.spin_axis, td->unloaded_radius_m, &c);
-		veh_tire_input ti;
-		memset(&ti, 0, sizeof ti);
-		ti.vx_m_s = dot3(ws.centre_vel_m_s, c.x_dir);
-		ti.vy_m_s = dot3(ws.centre_vel_m_s, c.y_dir);
-		ti.omega_rad_s = ws.spin_rad_s;
-		ti.use_penetration = 1;
-		ti.penetration_m = c.penetration_m;
-		ti.penetration_rate_m_s = -dot3(ws.centre_vel_m_s, c.normal);
-		ti.camber_rad = c.camber_rad;
-		ti.mu_scale = c.mu;
-		ti.dt_s = dt;
-		if (veh_tire_forces(td, &v->ts[w], &ti, &v->to[w]) != CORE_OK)
-			return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
-			            wheel_name[w]);
+		veh_road_query(&d->road, ws->centre_m[0], ws->centre_m[1], &rp);
+		veh_tire_contact *c = &tc[w];
+		veh_tire_contact_compute(&rp, ws->centre_m[0], ws->centre_m[1], ws->centre_m,
+		                         ws->spin_axis, v->tire[w]->unloaded_radius_m, c);
+		veh_tire_input *t = &ti[w];
+		memset(t, 0, sizeof *t);
+		t->vx_m_s = dot3(ws->centre_vel_m_s, c->x_dir);
+		t->vy_m_s = dot3(ws->centre_vel_m_s, c->y_dir);
+		t->omega_rad_s = ws->spin_rad_s;
+		t->use_penetration = 1;
+		t->penetration_m = c->penetration_m;
+		t->penetration_rate_m_s = -dot3(ws->centre_vel_m_s, c->normal);
+		t->camber_rad = c->camber_rad;
+		t->mu_scale = c->mu;
+		t->dt_s = dt;
+	}
+	int bad_tyres = 0;
+	if (veh_tire_forces4(&v->tire_pack, v->ts, ti, v->to, &bad_tyres) != CORE_OK)
+		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
+		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
+	for (int w = 0; w < 4; w++) {
+		const veh_wheel_state *ws = &v->ws[w];
 		double f[3], m[3];
-		veh_tire_output_world(&c, &v->to[w], f, m);
+		veh_tire_output_world(&tc[w], &v->to[w], f, m);
 		/* aero drag shared over the four wheel centres, along -heading */
 		for (int k = 0; k < 3; k++)
-			f[k] -= 0.25 * drag * ws.heading[k];
-		veh_mb_apply_wheel_force(v->mb, w, f, m, c.point);
+			f[k] -= 0.25 * drag * ws->heading[k];
+		veh_mb_apply_wheel_force(v->mb, w, f, m, tc[w].point);
 		/* drive / brake plus rolling resistance at the wheel */
-		double rr = d->rolling_coefficient * v->to[w].fz_n * td->unloaded_radius_m *
-		            smooth_sign(ws.spin_rad_s, 1.0);
+		double rr = d->rolling_coefficient * v->to[w].fz_n * v->tire[w]->unloaded_radius_m *
+		            smooth_sign(ws->spin_rad_s, 1.0);
 		veh_mb_apply_wheel_torque(v->mb, w, in->wheel_torque_nm[w] - rr);
 	}
 	long long t1 = v->cd.time_steps > 1 ? core_now_ns() : 0;

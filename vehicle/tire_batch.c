@@ -1,0 +1,184 @@
+/*
+ * Four tyres at once: veh_tire_forces4(), the tyre model of tire_model.h
+ * compiled with the four tyres as the lanes of a GCC vector (tire_lanes.h),
+ * twice: a portable build (SSE2 on x86-64, two lanes per instruction) and an
+ * AVX2 clone (four lanes per instruction) chosen at run time by
+ * __builtin_cpu_supports. Both do each lane's arithmetic exactly as
+ * veh_tire_forces() does it for that tyre (same operations, same order,
+ * -ffp-contract=off: no FMA), so the results are the single tyre's, bit for
+ * bit (tests/test_tires.c: batch_equals_single_tyre).
+ *
+ * The coefficients of the four tyres (any mix of .tir data and models) are
+ * packed once (veh_tire_pack4_init) into columns of four, one vector load
+ * each.
+ */
+#pragma GCC diagnostic ignored "-Wpsabi" /* static functions only: no ABI to keep */
+
+#include "tire.h"
+
+#include <stddef.h>
+#include <string.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+/* The fields of veh_tire_def the model reads: MF coefficients and others. */
+#define TIRE_PACK_MF(X)                                                                            \
+	X(fnomin_n)                                                                                \
+	X(fzmax_n)                                                                                 \
+	X(fzmin_n)                                                                                 \
+	X(lcx) X(lcy) X(lex) X(ley) X(lfzo) X(lhx) X(lhy) X(lkx) X(lky) X(lmux) X(lmuy) X(lres) X( \
+	        ls) X(ltr) X(lvx) X(lvy) X(lvyka) X(lxal) X(lyka) X(pcx1) X(pcy1) X(pdx1) X(pdx2)  \
+	        X(pdx3) X(pdy1) X(pdy2) X(pdy3) X(pex1) X(pex2) X(pex3) X(pex4) X(pey1) X(pey2) X( \
+	                pey3) X(pey4) X(phx1) X(phx2) X(phy1) X(phy2) X(phy3) X(pkx1) X(pkx2)      \
+	                X(pkx3) X(pky1) X(pky2) X(pky3) X(pky4) X(pty1) X(pty2) X(pvx1) X(pvx2) X( \
+	                        pvy1) X(pvy2) X(pvy3) X(pvy4) X(qbz1) X(qbz10) X(qbz2) X(qbz3)     \
+	                        X(qbz4) X(qbz5) X(qbz9) X(qcz1) X(qdz1) X(qdz2) X(qdz3) X(qdz4) X( \
+	                                qdz6) X(qdz7) X(qdz8) X(qdz9) X(qez1) X(qez2) X(qez3)      \
+	                                X(qez4) X(qez5) X(qhz1) X(qhz2) X(qhz3) X(qhz4) X(rbx1) X( \
+	                                        rbx2) X(rby1) X(rby2) X(rby3) X(rcx1) X(rcy1)      \
+	                                        X(rex1) X(rex2) X(rey1) X(rey2) X(rhx1) X(rhy1)    \
+	                                                X(rhy2) X(rvy1) X(rvy2) X(rvy3) X(rvy4)    \
+	                                                        X(rvy5) X(rvy6) X(ssz1) X(ssz2)    \
+	                                                                X(ssz3) X(ssz4)
+#define TIRE_PACK_DEF(X)                                                                           \
+	X(cornering_stiffness_n_rad)                                                               \
+	X(linear_mu)                                                                               \
+	X(linear_trail_m)                                                                          \
+	X(long_relaxation_length_m) X(longitudinal_stiffness_n) X(low_speed_damping_s)             \
+	        X(low_speed_floor_m_s) X(relaxation_length_m) X(residual_scale) X(saturation)      \
+	                X(trail_scale) X(unloaded_radius_m) X(vertical_damping_n_s_m)              \
+	                        X(vertical_stiffness_n_m)
+
+enum {
+#define X(f) TP_##f,
+	TIRE_PACK_MF(X) TIRE_PACK_DEF(X)
+#undef X
+	        TP_COUNT
+};
+_Static_assert(TP_COUNT <= VEH_TIRE_PACK_DOUBLES, "veh_tire_pack4 too small");
+
+void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
+{
+	memset(p, 0, sizeof *p);
+	for (int w = 0; w < 4; w++) {
+		const veh_tire_def *d = defs[w];
+#define X(f) p->c[TP_##f][w] = d->mf.f;
+		TIRE_PACK_MF(X)
+#undef X
+#define X(f) p->c[TP_##f][w] = d->f;
+		TIRE_PACK_DEF(X)
+#undef X
+		p->is_mf[w] = -(long long)(d->model == VEH_TIRE_MF);
+		p->comb_mf[w] = -(long long)(d->combined == VEH_TIRE_COMBINED_MF);
+	}
+}
+
+/* ---- the model for four lanes: portable, then the AVX2 clone ---- */
+
+#define TK_DEF_ARG const veh_tire_pack4 *def
+#define PM(f)      TKF(tk_load)(def->c[TP_##f])
+#define PD(f)      TKF(tk_load)(def->c[TP_##f])
+#define TK_IS_MF   TKF(tk_loadm)(def->is_mf)
+#define TK_COMB_MF TKF(tk_loadm)(def->comb_mf)
+
+/* one pass of four tyres: gather the inputs into lanes, step, scatter */
+#define TK_IN4(f)                                                                                  \
+	{                                                                                          \
+		in[0].f, in[1].f, in[2].f, in[3].f                                                 \
+	}
+#define TIRE_BATCH_BODY                                                                            \
+	{                                                                                          \
+		TKF(tire_in) ti;                                                                   \
+		TKF(tire_out) to;                                                                  \
+		ti.vx = (T)TK_IN4(vx_m_s);                                                         \
+		ti.vy = (T)TK_IN4(vy_m_s);                                                         \
+		ti.omega = (T)TK_IN4(omega_rad_s);                                                 \
+		ti.fz = (T)TK_IN4(fz_n);                                                           \
+		ti.pen = (T)TK_IN4(penetration_m);                                                 \
+		ti.pen_rate = (T)TK_IN4(penetration_rate_m_s);                                     \
+		ti.camber = (T)TK_IN4(camber_rad);                                                 \
+		ti.mu = (T)TK_IN4(mu_scale);                                                       \
+		ti.dt = (T)TK_IN4(dt_s);                                                           \
+		ti.use_pen = (M){-(long long)(in[0].use_penetration != 0),                         \
+		                 -(long long)(in[1].use_penetration != 0),                         \
+		                 -(long long)(in[2].use_penetration != 0),                         \
+		                 -(long long)(in[3].use_penetration != 0)};                        \
+		T lat = {st[0].lat_deflection_m, st[1].lat_deflection_m, st[2].lat_deflection_m,   \
+		         st[3].lat_deflection_m};                                                  \
+		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
+		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
+		M bad = TKF(tire_step)(def, &lat, &lon, &ti, &to);                                 \
+		int mask = 0;                                                                      \
+		for (int w = 0; w < 4; w++) {                                                      \
+			st[w].lat_deflection_m = lat[w];                                           \
+			st[w].long_deflection_m = lon[w];                                          \
+			veh_tire_output *o = &out[w];                                              \
+			o->fx_n = to.fx[w];                                                        \
+			o->fy_n = to.fy[w];                                                        \
+			o->fz_n = to.fz[w];                                                        \
+			o->mz_nm = to.mz[w];                                                       \
+			o->slip_angle_rad = to.alpha[w];                                           \
+			o->slip_ratio = to.kappa[w];                                               \
+			o->slip_angle_eff_rad = to.alpha_eff[w];                                   \
+			o->slip_ratio_eff = to.kappa_eff[w];                                       \
+			o->pneumatic_trail_m = to.trail[w];                                        \
+			o->residual_torque_nm = to.mzr[w];                                         \
+			o->effective_radius_m = to.re[w];                                          \
+			if (bad[w])                                                                \
+				mask |= 1 << w;                                                    \
+		}                                                                                  \
+		return mask;                                                                       \
+	}
+
+#define TK_LANES  4
+#define TK_SUFFIX _v
+#include "tire_lanes.h"
+#include "tire_math.h"
+#include "tire_model.h"
+
+static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_tire_input *in,
+                     veh_tire_output *out) TIRE_BATCH_BODY
+
+#include "tire_lanes_end.h"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#pragma GCC push_options
+#pragma GCC target("avx2")
+#define TK_LANES   4
+#define TK_SUFFIX  _a
+#define TK_USE_AVX 1
+#include "tire_lanes.h"
+#include "tire_math.h"
+#include "tire_model.h"
+
+        static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st,
+                             const veh_tire_input *in, veh_tire_output *out) TIRE_BATCH_BODY
+
+#include "tire_lanes_end.h"
+#pragma GCC pop_options
+#define TIRE_HAVE_AVX2 1
+#endif
+
+        static int finish(int mask, int *bad_mask)
+{
+	if (bad_mask)
+		*bad_mask = mask;
+	return mask ? CORE_ENUM : CORE_OK;
+}
+
+int veh_tire_forces4(const veh_tire_pack4 *p, veh_tire_state st[4], const veh_tire_input in[4],
+                     veh_tire_output out[4], int *bad_mask)
+{
+#ifdef TIRE_HAVE_AVX2
+	if (__builtin_cpu_supports("avx2"))
+		return finish(forces4_a(p, st, in, out), bad_mask);
+#endif
+	return finish(forces4_v(p, st, in, out), bad_mask);
+}
+
+int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
+                              const veh_tire_input in[4], veh_tire_output out[4], int *bad_mask)
+{
+	return finish(forces4_v(p, st, in, out), bad_mask);
+}

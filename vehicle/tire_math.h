@@ -1,0 +1,195 @@
+/*
+ * Private to the tyre files: the transcendental kernels of the tyre model,
+ * in the lane primitives of tire_lanes.h (include that first), so one source
+ * serves one tyre and four lanes with the same bits.
+ *
+ * Polynomials: Chebyshev fits (mpmath chebyfit, 50 digits) of the smooth
+ * remainder of each function on its reduced interval; the quoted fit error
+ * is that of the remainder, the bound after it that of the result relative
+ * to its value (before the final roundings). Measured against glibc over
+ * the ranges below in tests/test_tires.c (math_kernels_match_libm): every
+ * kernel within 4 ulp of libm (bound asserted there).
+ *
+ *   tk_atan(x)    all x (inf -> +-pi/2, NaN -> NaN). |x| > tan(3pi/8):
+ *                 pi/2 - atan(1/|x|); |x| > tan(pi/8): pi/4 +
+ *                 atan((|x|-1)/(|x|+1)); then t + t^3 P(t^2) on
+ *                 t^2 <= tan^2(pi/8) = 0.1716, P degree 10, fit error
+ *                 3.2e-17, relative 5.4e-18 (< 0.05 ulp); pi/4, pi/2 in two
+ *                 parts.
+ *   tk_sin(x), tk_cos(x), tk_sincos
+ *                 |x| <= 1e5 (the tyre's arguments are C * atan(.) and
+ *                 angles, |x| < 10): k = nearest(x 2/pi), r = x - k pi/2 in
+ *                 three parts (Cody-Waite, k pi/2 hi part exact for
+ *                 |k| < 2^20), then on |r| <= pi/4: sin r = r + r^3 S(r^2),
+ *                 fit error 2.0e-17 (relative 1.3e-17), cos r = 1 - r^2/2 +
+ *                 r^4 C(r^2), fit error 1.3e-18 (relative 7e-19), and the
+ *                 quadrant. Beyond 1e5 the lanes fall back to libm.
+ *   tk_expm1(x)   |x| <= 700 (clamped there): k = nearest(x / ln 2),
+ *                 r = x - k ln 2 (two parts), |r| <= ln2/2:
+ *                 expm1 r = r + r^2/2 + r^3 E(r), E degree 10, fit error
+ *                 1e-19 (relative 1.2e-20); expm1 x = (2^k - 1) + 2^k expm1 r
+ *                 (exact for k = 0: tiny x keep full relative accuracy).
+ *   tk_exp(x)     |x| <= 700: 2^k + 2^k expm1 r, as above.
+ *   tk_tanh(x)    all x: -e / (2 + e) with e = expm1(-2|x|), sign of x;
+ *                 1 beyond |x| > 20 (tanh 20 = 1 - 8e-18 rounds to 1).
+ */
+
+static const double TKF(tk_atan_p)[11] = {
+        -0.3333333333333333015966,  0.1999999999999552067782,   -0.1428571428466654292249,
+        0.1111111101525636172749,   -0.09090904578123901890479, 0.07692183190826086563693,
+        -0.06664511447381948000098, 0.05858148912802209881646,  -0.05085449737940259861323,
+        0.03923165829558719130283,  -0.0191768871190622589893,
+};
+
+static const double TKF(tk_sin_p)[6] = {
+        -0.1666666666666666462354,     0.008333333333330948485545,  -0.0001984126983675857432297,
+        0.000002755731610255244011882, -2.505113184500362441675e-8, 1.591812929486660866682e-10,
+};
+
+static const double TKF(tk_cos_p)[6] = {
+        0.04166666666666666538875,   -0.001388888888888739723669, 0.00002480158729876568792727,
+        -2.755731727172979288199e-7, 2.087614626840319789335e-9,  -1.138263242552171800541e-11,
+};
+
+static const double TKF(tk_expm1_p)[11] = {
+        0.1666666666666666666667,      0.04166666666666666975162,   0.008333333333333333538964,
+        0.001388888888888375229801,    0.0001984126984126641742024, 0.00002480158732553377856218,
+        0.000002755731923994779182356, 2.755727366082246568147e-7,  2.50520780141351582406e-8,
+        2.09146795956177351131e-9,     1.608432296998589109539e-10,
+};
+
+static TK_INLINE T TKF(tk_atan)(T x)
+{
+	const double *p = TKF(tk_atan_p);
+	T ax = TK_ABS(x);
+	M big = TK_GT(ax, 2.41421356237309504880); /* tan(3 pi / 8) */
+	M mid = TK_GT(ax, 0.41421356237309504880) & ~big;
+	T num = TK_SEL(big, TK_SPLAT(-1.0), TK_SEL(mid, ax - 1.0, ax));
+	T den = TK_SEL(big, ax, TK_SEL(mid, ax + 1.0, TK_SPLAT(1.0)));
+	T t = num / den;
+	/* pi/2 and pi/4 as hi + lo */
+	T base_hi = TK_SEL(big, TK_SPLAT(1.5707963267948966),
+	                   TK_SEL(mid, TK_SPLAT(0.78539816339744828), TK_SPLAT(0.0)));
+	T base_lo = TK_SEL(big, TK_SPLAT(6.123233995736766e-17),
+	                   TK_SEL(mid, TK_SPLAT(3.061616997868383e-17), TK_SPLAT(0.0)));
+	/* P(z) by Estrin's scheme (a shorter dependency chain than Horner's) */
+	T z = t * t;
+	T z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+	T a0 = p[0] + p[1] * z, a1 = p[2] + p[3] * z, a2 = p[4] + p[5] * z;
+	T a3 = p[6] + p[7] * z, a4 = p[8] + p[9] * z;
+	T b0 = a0 + a1 * z2, b1 = a2 + a3 * z2, b2 = a4 + p[10] * z2;
+	T q = (b0 + b1 * z4) + b2 * z8;
+	T y = base_hi + (t + (t * z * q + base_lo));
+	return TK_COPYSIGN(y, x);
+}
+
+/* x + 1.5 * 2^52 - 1.5 * 2^52: x rounded to the nearest integer (|x| < 2^51) */
+#define TK_ROUND_SHIFTER 6755399441055744.0
+
+static TK_INLINE void TKF(tk_sincos_poly)(T x, T *s, T *c)
+{
+	const double *sp = TKF(tk_sin_p), *cp = TKF(tk_cos_p);
+	T kd = (x * 0.63661977236758134308 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x 2/pi */
+	M k = TK_BITS(kd + TK_ROUND_SHIFTER);                                      /* low bits: k */
+	/* pi/2 = 1.5707963267341256 + 6.077100506303966e-11 (33 bits each: k times
+	 * them exact) + 2.0222662487959506e-21 */
+	T r = x - kd * 1.5707963267341256;
+	r = r - kd * 6.077100506303966e-11;
+	r = r - kd * 2.0222662487959506e-21;
+	T z = r * r;
+	T z2 = z * z, z4 = z2 * z2;
+	/* S(z), C(z) by Estrin's scheme */
+	T ps = (sp[0] + sp[1] * z) + (sp[2] + sp[3] * z) * z2 + (sp[4] + sp[5] * z) * z4;
+	T sr = r + r * z * ps;
+	T pc = (cp[0] + cp[1] * z) + (cp[2] + cp[3] * z) * z2 + (cp[4] + cp[5] * z) * z4;
+	T cr = 1.0 - (0.5 * z - z * z * pc);
+	M odd = -(k & 1);               /* quadrants 1, 3: swap */
+	M sneg = -((k >> 1) & 1);       /* quadrants 2, 3: sin negated */
+	M cneg = -(((k + 1) >> 1) & 1); /* quadrants 1, 2: cos negated */
+	T sv = TK_SEL(odd, cr, sr);
+	T cv = TK_SEL(odd, sr, cr);
+	const long long sign = -0x7fffffffffffffffLL - 1;
+	*s = TK_FROM_BITS(TK_BITS(sv) ^ (sneg & sign));
+	*c = TK_FROM_BITS(TK_BITS(cv) ^ (cneg & sign));
+}
+
+#if TK_LANES == 4
+/* the lanes beyond the reduction's range, from libm (out of line: never in the tyre) */
+static __attribute__((noinline, cold)) void TKF(tk_sincos_far)(const T *x, M far, T *s, T *c)
+{
+	for (int i = 0; i < 4; i++)
+		if (far[i]) {
+			(*s)[i] = sin((*x)[i]);
+			(*c)[i] = cos((*x)[i]);
+		}
+}
+#endif
+
+static TK_INLINE void TKF(tk_sincos)(T x, T *s, T *c)
+{
+	TKF(tk_sincos_poly)(x, s, c);
+	M far = ~TK_LE(TK_ABS(x), 1e5);
+	if (CORE_NEVER(TK_ANY(far))) {
+#if TK_LANES == 1
+		*s = sin(x);
+		*c = cos(x);
+#else
+		TKF(tk_sincos_far)(&x, far, s, c);
+#endif
+	}
+}
+
+static TK_INLINE T TKF(tk_sin)(T x)
+{
+	T s, c;
+	TKF(tk_sincos)(x, &s, &c);
+	return s;
+}
+
+static TK_INLINE T TKF(tk_cos)(T x)
+{
+	T s, c;
+	TKF(tk_sincos)(x, &s, &c);
+	return c;
+}
+
+/* x = k ln2 + r: *p2k = 2^k, returns expm1(r) */
+static TK_INLINE T TKF(tk_exp_reduce)(T x, T *p2k)
+{
+	const double *p = TKF(tk_expm1_p);
+	x = TK_SEL(TK_LT(x, -700.0), TK_SPLAT(-700.0), TK_SEL(TK_GT(x, 700.0), TK_SPLAT(700.0), x));
+	T kd = (x * 1.4426950408889634074 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x / ln 2 */
+	M k = TK_BITS(kd + TK_ROUND_SHIFTER) & 0xfff;
+	/* ln 2 = 0.6931471804855391 (33 bits: k times it exact) + 7.440617110012397e-11 */
+	T r = x - kd * 0.6931471804855391;
+	r = r - kd * 7.440617110012397e-11;
+	/* E(r) by Estrin's scheme */
+	T r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+	T a0 = p[0] + p[1] * r, a1 = p[2] + p[3] * r, a2 = p[4] + p[5] * r;
+	T a3 = p[6] + p[7] * r, a4 = p[8] + p[9] * r;
+	T b0 = a0 + a1 * r2, b1 = a2 + a3 * r2, b2 = a4 + p[10] * r2;
+	T q = (b0 + b1 * r4) + b2 * r8;
+	*p2k = TK_FROM_BITS(((k + 1023) & 0xfff) << 52);
+	return r + (0.5 * r2 + r2 * r * q);
+}
+
+static TK_INLINE T TKF(tk_expm1)(T x)
+{
+	T t;
+	T e = TKF(tk_exp_reduce)(x, &t);
+	return (t - 1.0) + t * e;
+}
+
+static TK_INLINE T TKF(tk_exp)(T x)
+{
+	T t;
+	T e = TKF(tk_exp_reduce)(x, &t);
+	return t + t * e;
+}
+
+static TK_INLINE T TKF(tk_tanh)(T x)
+{
+	T e = TKF(tk_expm1)(-2.0 * TK_ABS(x));
+	T y = TK_SEL(TK_GT(TK_ABS(x), 20.0), TK_SPLAT(1.0), -e / (2.0 + e));
+	return TK_COPYSIGN(y, x);
+}
