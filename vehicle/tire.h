@@ -23,7 +23,7 @@
  *                     Positive alpha (the patch slides LEFT) gives NEGATIVE
  *                     Fy: linear Fy = -K * alpha. A .tir file is in
  *                     Pacejka's "adapted ISO" (PKY1 > 0, slip angle
- *                     negated: tire_mf.c evaluates MF(-alpha)) or in ISO
+ *                     negated: tire_model.h evaluates MF(-alpha)) or in ISO
  *                     (PKY1 < 0, as Adams PAC2002 files: MF(alpha)); both
  *                     give Fy = -|K| alpha at small slip.
  *   - slip ratio      kappa = (omega * Re - vx) / |vx|; positive in traction,

@@ -23,32 +23,26 @@
 #endif
 
 /* The fields of veh_tire_def the model reads: MF coefficients and others. */
-#define TIRE_PACK_MF(X)                                                                            \
-	X(fnomin_n)                                                                                \
-	X(fzmax_n)                                                                                 \
-	X(fzmin_n)                                                                                 \
-	X(lcx) X(lcy) X(lex) X(ley) X(lfzo) X(lhx) X(lhy) X(lkx) X(lky) X(lmux) X(lmuy) X(lres) X( \
-	        ls) X(ltr) X(lvx) X(lvy) X(lvyka) X(lxal) X(lyka) X(pcx1) X(pcy1) X(pdx1) X(pdx2)  \
-	        X(pdx3) X(pdy1) X(pdy2) X(pdy3) X(pex1) X(pex2) X(pex3) X(pex4) X(pey1) X(pey2) X( \
-	                pey3) X(pey4) X(phx1) X(phx2) X(phy1) X(phy2) X(phy3) X(pkx1) X(pkx2)      \
-	                X(pkx3) X(pky1) X(pky2) X(pky3) X(pky4) X(pty1) X(pty2) X(pvx1) X(pvx2) X( \
-	                        pvy1) X(pvy2) X(pvy3) X(pvy4) X(qbz1) X(qbz10) X(qbz2) X(qbz3)     \
-	                        X(qbz4) X(qbz5) X(qbz9) X(qcz1) X(qdz1) X(qdz2) X(qdz3) X(qdz4) X( \
-	                                qdz6) X(qdz7) X(qdz8) X(qdz9) X(qez1) X(qez2) X(qez3)      \
-	                                X(qez4) X(qez5) X(qhz1) X(qhz2) X(qhz3) X(qhz4) X(rbx1) X( \
-	                                        rbx2) X(rby1) X(rby2) X(rby3) X(rcx1) X(rcy1)      \
-	                                        X(rex1) X(rex2) X(rey1) X(rey2) X(rhx1) X(rhy1)    \
-	                                                X(rhy2) X(rvy1) X(rvy2) X(rvy3) X(rvy4)    \
-	                                                        X(rvy5) X(rvy6) X(ssz1) X(ssz2)    \
-	                                                                X(ssz3) X(ssz4)
-#define TIRE_PACK_DEF(X)                                                                           \
-	X(cornering_stiffness_n_rad)                                                               \
-	X(linear_mu)                                                                               \
-	X(linear_trail_m)                                                                          \
-	X(long_relaxation_length_m) X(longitudinal_stiffness_n) X(low_speed_damping_s)             \
-	        X(low_speed_floor_m_s) X(relaxation_length_m) X(residual_scale) X(saturation)      \
-	                X(trail_scale) X(unloaded_radius_m) X(vertical_damping_n_s_m)              \
-	                        X(vertical_stiffness_n_m)
+/* clang-format off */
+#define TIRE_PACK_MF(X) \
+	X(fnomin_n) X(fzmax_n) X(fzmin_n) X(lcx) X(lcy) X(lex) X(ley) X(lfzo) \
+	X(lhx) X(lhy) X(lkx) X(lky) X(lmux) X(lmuy) X(lres) X(ls) \
+	X(ltr) X(lvx) X(lvy) X(lvyka) X(lxal) X(lyka) X(pcx1) X(pcy1) \
+	X(pdx1) X(pdx2) X(pdx3) X(pdy1) X(pdy2) X(pdy3) X(pex1) X(pex2) \
+	X(pex3) X(pex4) X(pey1) X(pey2) X(pey3) X(pey4) X(phx1) X(phx2) \
+	X(phy1) X(phy2) X(phy3) X(pkx1) X(pkx2) X(pkx3) X(pky1) X(pky2) \
+	X(pky3) X(pky4) X(pty1) X(pty2) X(pvx1) X(pvx2) X(pvy1) X(pvy2) \
+	X(pvy3) X(pvy4) X(qbz1) X(qbz10) X(qbz2) X(qbz3) X(qbz4) X(qbz5) \
+	X(qbz9) X(qcz1) X(qdz1) X(qdz2) X(qdz3) X(qdz4) X(qdz6) X(qdz7) \
+	X(qdz8) X(qdz9) X(qez1) X(qez2) X(qez3) X(qez4) X(qez5) X(qhz1) \
+	X(qhz2) X(qhz3) X(qhz4) X(rbx1) X(rbx2) X(rby1) X(rby2) X(rby3) \
+	X(rcx1) X(rcy1) X(rex1) X(rex2) X(rey1) X(rey2) X(rhx1) X(rhy1) \
+	X(rhy2) X(rvy1) X(rvy2) X(rvy3) X(rvy4) X(rvy5) X(rvy6) X(ssz1) \
+	X(ssz2) X(ssz3) X(ssz4)
+#define TIRE_PACK_DEF(X) \
+	X(cornering_stiffness_n_rad) X(linear_mu) X(linear_trail_m) X(long_relaxation_length_m) X(longitudinal_stiffness_n) X(low_speed_damping_s) X(low_speed_floor_m_s) X(relaxation_length_m) \
+	X(residual_scale) X(saturation) X(trail_scale) X(unloaded_radius_m) X(vertical_damping_n_s_m) X(vertical_stiffness_n_m)
+/* clang-format on */
 
 enum {
 #define X(f) TP_##f,

@@ -1,7 +1,12 @@
 /*
- * The linear tyre (seed 000 eq. 4) and the step every tyre model shares:
- * load, slips, relaxation, combined slip, aligning moment; and the contact
- * geometry of a wheel on the road.
+ * The step every tyre model shares (load, slips, relaxation, combined slip,
+ * aligning moment), described here and written once in tire_model.h for one
+ * tyre (veh_tire_forces, tire_mf.c) and four lanes (veh_tire_forces4,
+ * tire_batch.c); and the contact geometry of a wheel on the road.
+ *
+ * Transcendentals come from the tyre's own kernels (tire_math.h: atan, sin,
+ * cos, expm1, exp, tanh within 4 ulp of libm), cos(atan x) and sin(2 atan x)
+ * from their algebraic identities.
  *
  * Step (veh_tire_forces), in order:
  *   1. load: Fz = k * penetration + c * rate (>= 0), or the caller's Fz;
@@ -30,7 +35,7 @@
  *      peaks are equal; Mz takes the trail and residual torque at it;
  *      With an MF file that has RBX1 and RBY1 (def->combined =
  *      VEH_TIRE_COMBINED_MF) the MF 5.2 weighting functions G_x_alpha,
- *      G_y_kappa and SVyk are used instead (tire_mf.c), with
+ *      G_y_kappa and SVyk are used instead (tire_model.h), with
  *      Mz = -t(alpha_eq) (Fy - SVyk) + Mzr(alpha_eq) + s Fx;
  *   5. Mz = -t Fy + Mzr.
  *

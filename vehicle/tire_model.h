@@ -388,9 +388,13 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 	          TK_MSEL(in->use_pen, TK_FINITE(in->pen) & TK_FINITE(in->pen_rate),
 	                  TK_FINITE(in->fz)) &
 	          TK_FINITE(*lat) & TK_FINITE(*lon));
-	memset(out, 0, sizeof *out);
-	if (CORE_NEVER(TK_ALL(bad)))
+	/* every output is written on every path (no memset: 352 bytes on four lanes) */
+	out->fx = out->fy = out->mz = out->trail = out->mzr = zero;
+	if (CORE_NEVER(TK_ALL(bad))) {
+		out->fz = out->alpha = out->kappa = out->alpha_eff = out->kappa_eff = out->re =
+		        zero;
 		return bad;
+	}
 	M is_mf = TK_IS_MF, is_lin = ~is_mf;
 
 	/* 1. load */
@@ -409,8 +413,9 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 	T floor_v = TK_SPLAT(PD(low_speed_floor_m_s));
 	T vden = TK_SEL(TK_GT(vx_abs, floor_v), vx_abs, floor_v);
 	T vsx = in->omega * re - in->vx; /* = -(ISO slip velocity) */
-	T alpha0 = TKF(tk_atan)(in->vy / vden);
-	T kappa0 = vsx / vden;
+	T ivden = 1.0 / vden;            /* one division for both slips */
+	T alpha0 = TKF(tk_atan)(in->vy * ivden);
+	T kappa0 = vsx * ivden;
 	out->alpha = alpha0;
 	out->kappa = kappa0;
 	out->re = re;
@@ -486,14 +491,15 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 			T pm = TK_MAX(apx, apy), pn = TK_MIN(apx, apy);
 			T pr = pn / pm;
 			T p = pm * TK_SQRT(1.0 + pr * pr);
+			T ip = 1.0 / p;
 			/* alpha psi/|psi_y| written so it cannot overflow; |alpha_eq| <= 90 deg */
 			T ae = TK_COPYSIGN(p * (c.fy_peak / c.ky_abs), alpha);
 			ae = TK_SEL(TK_GT(TK_ABS(ae), 0.5 * CORE_PI), TK_COPYSIGN(half_pi, alpha),
 			            ae);
 			a_eq = TK_SEL(ell, ae, a_eq);
 			k_arg = TK_SEL(ell, TK_COPYSIGN(p * (c.fx_peak / c.kx_abs), kappa), k_arg);
-			wx = TK_SEL(ell, apx / p, wx);
-			wy = TK_SEL(ell, apy / p, wy);
+			wx = TK_SEL(ell, apx * ip, wx);
+			wy = TK_SEL(ell, apy * ip, wy);
 		}
 		/* the pure curves, each once per lane: at the slips, or at the
 		 * equivalent slips of the ellipse */
