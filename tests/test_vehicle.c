@@ -6,6 +6,7 @@
 #include "dsp.h"
 #include "test.h"
 #include "vehicle.h"
+#include "vehicle_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -767,6 +768,64 @@ static int maneuver_shapes(void)
 	return 0;
 }
 
+/* The steered wheels' inertia at the rack from the kinematics
+ * (rack_inertia.c) against the same inertia measured on each engine's
+ * multibody (the tie-rod force for a rack accelerated at +a and at -a), over
+ * the travel; symmetric in the travel, growing toward lock. */
+static int rack_inertia_case(const char *name)
+{
+	veh_def d;
+	ENSURE(load(name, &d) == 0);
+	veh_mb_def m;
+	core_err e;
+	core_err_clear(&e);
+	ENSURE(veh_build_mb_def(&d, &m, &e) == 0);
+	static const double at[5] = {0.0, 0.3, 0.6, 0.75, 0.85};
+	double x[5], xm[5], kg[5], kgm[5];
+	for (int i = 0; i < 5; i++) {
+		x[i] = at[i] * m.rack_travel_max_m;
+		xm[i] = -x[i];
+	}
+	for (int k = 0; k < 2; k++) {
+		eng_kind kind = k ? ENG_ODE : ENG_MASSLESS;
+		ENSURE(veh_rack_inertia_table(&m, kind, x, 5, kg, &e) == 0);
+		ENSURE(veh_rack_inertia_table(&m, kind, xm, 5, kgm, &e) == 0);
+		for (int i = 0; i < 5; i++) {
+			ENSURE_NEAR(kgm[i], kg[i], 1e-9 * kg[i]); /* left-right mirror */
+			if (i > 0)
+				ENSURE(kg[i] > kg[i - 1]); /* the arms turn toward lock */
+		}
+		/* the massless engine has the whole inertial force after 2 steps,
+		 * ODE's joint feedback after some 20 (where the probe itself
+		 * moves the rack too far to stay local near lock) */
+		int n_accel = k ? 20 : 2, n_pts = k ? 3 : 5;
+		for (int i = 0; i < n_pts; i++) {
+			double p;
+			ENSURE(veh_rack_inertia_probe_kg(&m, kind, d.dt_s, x[i], n_accel, &p, &e) ==
+			       0);
+			/* the chassis is held in one and free in the other: a few % */
+			ENSURE_NEAR(kg[i] / p, 1.0, 0.03);
+		}
+	}
+	/* a rack that travels past where the linkage can follow is named */
+	m.rack_travel_max_m = 0.4;
+	double far = 0.4, kg_far;
+	core_err_clear(&e);
+	ENSURE(veh_rack_inertia_table(&m, ENG_MASSLESS, &far, 1, &kg_far, &e) != 0);
+	ENSURE(strstr(e.msg, "corner fl: the links do not close") != NULL);
+	return 0;
+}
+
+static int rack_inertia_eps_car(void)
+{
+	return rack_inertia_case("eps_car");
+}
+
+static int rack_inertia_ev(void)
+{
+	return rack_inertia_case("ev");
+}
+
 static const test_case cases[] = {
         {"yaw_gain_ev", yaw_gain_ev},
         {"yaw_gain_minivan_linear", yaw_gain_minivan_linear},
@@ -793,6 +852,8 @@ static const test_case cases[] = {
         {"replay_reproduces_run", replay_reproduces_run},
         {"effects_reach_the_def", effects_reach_the_def},
         {"maneuver_shapes", maneuver_shapes},
+        {"rack_inertia_eps_car", rack_inertia_eps_car},
+        {"rack_inertia_ev", rack_inertia_ev},
 };
 
 TEST_MAIN(cases)

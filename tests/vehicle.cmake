@@ -29,6 +29,8 @@ steerlab_add_test_program(test_vehicle
 		replay_reproduces_run
 		effects_reach_the_def
 		maneuver_shapes
+		rack_inertia_eps_car
+		rack_inertia_ev
 )
 target_link_options(test_vehicle PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 

@@ -18,6 +18,7 @@ add_library(steerlab_vehicle STATIC
 	mb_vehicle.c
 	# the vehicle (vehicle)
 	vehicle.c
+	rack_inertia.c
 	vehicle_file.c
 	run.c
 	maneuver.c

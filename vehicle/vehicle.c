@@ -1,7 +1,7 @@
 /*
  * The vehicle step: multibody + tyres + road + steering (vehicle.h).
  *
- * Building the multibody def from the vehicle file (build_mb_def):
+ * Building the multibody def from the vehicle file (veh_build_mb_def):
  *   - hardpoints move from the file's per-axle frame (x from the axle line)
  *     to mb_vehicle.h's frame (origin below the front axle centre, rear axle
  *     at x = -L), the right corners mirrored;
@@ -21,7 +21,7 @@
  * steering sub-steps see the vehicle's feedback held constant over the
  * vehicle step, and an imposed wheel angle interpolated linearly across it.
  */
-#include "vehicle.h"
+#include "vehicle_internal.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -42,7 +42,7 @@ static double smooth_sign(double x, double scale)
 }
 
 /* where the rack inertia is probed: fractions of the multibody's rack clamp
- * (the end stops + 10 mm, build_mb_def) */
+ * (the end stops + 10 mm, veh_build_mb_def) */
 enum { RACK_TAB = 7 };
 static const double rack_tab_at[RACK_TAB] = {0.0, 0.3, 0.6, 0.75, 0.85, 0.92, 0.97};
 
@@ -142,7 +142,7 @@ static double kingpin_x_at(const veh_hardpoints *h, double z)
 	return l[0] + s * (u[0] - l[0]);
 }
 
-static int build_mb_def(const veh_def *d, veh_mb_def *m, core_err *e)
+int veh_build_mb_def(const veh_def *d, veh_mb_def *m, core_err *e)
 {
 	*m = veh_mb_default_def();
 	m->name = d->name;
@@ -217,61 +217,19 @@ veh_create_def veh_create_default_def(void)
 
 static void read_state(veh *v);
 
-/* The steering wheels' inertia seen at the rack, measured on a probe copy of
- * the multibody: the tie-rod force for a rack accelerated at +a and at -a
- * from the same state, F(+a) - F(-a) = -2 m a (gravity and springs cancel in
- * the difference). The rack is first moved to x0 in 40 steps (a smooth
- * ramp), then accelerated for 2 steps. */
-static int probe_rack_mass_at(const veh_mb_def *m, eng_kind kind, double dt, double x0,
-                              double *mass, core_err *e)
+/* The steering wheels' inertia seen at the rack over its travel (it grows
+ * toward lock as the steering arms turn: 4x on the EPS car): a table in
+ * |travel|, symmetric, from the kinematics (rack_inertia.c). */
+static int rack_mass_table(const veh_mb_def *m, eng_kind kind, double tab[RACK_TAB], core_err *e)
 {
-	const double a0 = 1.0;
-	const int n_ramp = 40;
-	double f[2];
-	for (int k = 0; k < 2; k++) {
-		veh_mb *mb = NULL;
-		int r = veh_mb_create(m, kind, dt, &mb, e);
-		if (r)
-			return r;
-		veh_mb_set_state_at_rest(mb, 0.0);
-		for (int i = 1; i <= n_ramp && !r; i++) {
-			double u = (double)i / n_ramp;
-			double x = x0 * 0.5 * (1.0 - cos(CORE_PI * u));
-			double xd = x0 * 0.5 * CORE_PI * sin(CORE_PI * u) / (n_ramp * dt);
-			veh_mb_set_rack(mb, x, xd);
-			r = veh_mb_step(mb, e);
-		}
-		double a = k ? -a0 : a0;
-		for (int i = 1; i <= 2 && !r; i++) {
-			double t = i * dt;
-			veh_mb_set_rack(mb, x0 + 0.5 * a * t * t, a * t);
-			r = veh_mb_step(mb, e);
-		}
-		f[k] = veh_mb_rack_force_n(mb);
-		veh_mb_destroy(mb);
-		if (r)
-			return r;
-	}
-	*mass = -(f[0] - f[1]) / (2.0 * a0);
-	if (!(*mass >= 0.0) || !isfinite(*mass))
-		*mass = 0.0;
-	return CORE_OK;
-}
-
-/* That inertia over the rack's travel (it grows toward lock as the steering
- * arms turn: 4x on the EPS car): a table in |travel|, symmetric. */
-static int probe_rack_mass(const veh_mb_def *m, eng_kind kind, double dt, double travel_m,
-                           double tab[RACK_TAB], core_err *e)
-{
-	for (int i = 0; i < RACK_TAB; i++) {
-		int r = probe_rack_mass_at(m, kind, dt, rack_tab_at[i] * travel_m, &tab[i], e);
-		if (r)
-			return r;
-		if (getenv("VEH_DEBUG_PROBE"))
-			fprintf(stderr, "rack inertia at %+.4f m: %.2f kg\n",
-			        rack_tab_at[i] * travel_m, tab[i]);
-	}
-	return CORE_OK;
+	double x[RACK_TAB];
+	for (int i = 0; i < RACK_TAB; i++)
+		x[i] = rack_tab_at[i] * m->rack_travel_max_m;
+	int r = veh_rack_inertia_table(m, kind, x, RACK_TAB, tab, e);
+	if (r == CORE_OK && getenv("VEH_DEBUG_PROBE"))
+		for (int i = 0; i < RACK_TAB; i++)
+			fprintf(stderr, "rack inertia at %+.4f m: %.2f kg\n", x[i], tab[i]);
+	return r;
 }
 
 static double rack_mass_at(const veh *v, double x_m)
@@ -297,7 +255,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		return core_errorf(e, CORE_ENOMEM, "vehicle: out of memory");
 	v->def = *def;
 	v->cd = *cd;
-	if ((r = build_mb_def(&v->def, &v->mbd, e))) {
+	if ((r = veh_build_mb_def(&v->def, &v->mbd, e))) {
 		free(v);
 		return r;
 	}
@@ -315,8 +273,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		 * steering's rack mass (the added-mass effect): the steering's rack
 		 * carries that inertia, as a function of travel, and the feedback is
 		 * the tie-rod force less its inertial part (veh_step). */
-		if ((r = probe_rack_mass(&v->mbd, kind, v->def.dt_s, v->mbd.rack_travel_max_m,
-		                         v->rack_mass_tab_kg, e))) {
+		if ((r = rack_mass_table(&v->mbd, kind, v->rack_mass_tab_kg, e))) {
 			veh_destroy(v);
 			return r;
 		}
