@@ -426,30 +426,46 @@ static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
 }
 
 /* The state must stay finite and physical; names the first bad one. */
+static const struct {
+	const char *name;
+	size_t off;
+} state_fields[] = {
+#define F(x)                                                                                       \
+	{                                                                                          \
+#x, offsetof(veh_state, x)                                                         \
+	}
+        F(pos_m[0]),  F(pos_m[1]),   F(pos_m[2]),     F(heading_rad),     F(roll_rad),
+        F(pitch_rad), F(vx_mps),     F(vy_mps),       F(yaw_rate_rad_s),  F(ax_mps2),
+        F(ay_mps2),   F(rack_pos_m), F(rack_force_n), F(steer_angle_rad), F(steer_torque_nm),
+#undef F
+};
+
 static int check_state(veh *v, core_err *e)
 {
 	const veh_state *s = &v->st;
-	static const struct {
-		const char *name;
-		size_t off;
-	} sc[] = {
-#define F(x) {#x, offsetof(veh_state, x)}
-	        F(pos_m[0]),       F(pos_m[1]),        F(pos_m[2]),        F(heading_rad),
-	        F(roll_rad),       F(pitch_rad),       F(vx_mps),          F(vy_mps),
-	        F(yaw_rate_rad_s), F(ax_mps2),         F(ay_mps2),         F(rack_pos_m),
-	        F(rack_force_n),   F(steer_angle_rad), F(steer_torque_nm),
-#undef F
-	};
-	for (size_t i = 0; i < sizeof sc / sizeof sc[0]; i++) {
-		double x = *(const double *)((const char *)s + sc[i].off);
-		if (!isfinite(x))
-			return fail(v, e, CORE_ENUM, "chassis/steering state %s is not finite",
-			            sc[i].name);
-	}
+	/* x * 0 is NaN for a NaN or an infinity, 0 otherwise: one test for all
+	 * in the common case, the names only when one is bad */
+	double bad = 0.0;
+	for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++)
+		bad += *(const double *)((const char *)s + state_fields[i].off) * 0.0;
 	for (int w = 0; w < 4; w++)
-		if (!isfinite(s->road_wheel_angle_rad[w]) || !isfinite(s->susp_travel_m[w]) ||
-		    !isfinite(s->wheel_omega_rad_s[w]))
-			return fail(v, e, CORE_ENUM, "wheel %s state is not finite", wheel_name[w]);
+		bad += (s->road_wheel_angle_rad[w] + s->susp_travel_m[w] +
+		        s->wheel_omega_rad_s[w]) *
+		       0.0;
+	if (!(bad == 0.0)) {
+		for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++) {
+			double x = *(const double *)((const char *)s + state_fields[i].off);
+			if (!isfinite(x))
+				return fail(v, e, CORE_ENUM,
+				            "chassis/steering state %s is not finite",
+				            state_fields[i].name);
+		}
+		for (int w = 0; w < 4; w++)
+			if (!isfinite(s->road_wheel_angle_rad[w]) ||
+			    !isfinite(s->susp_travel_m[w]) || !isfinite(s->wheel_omega_rad_s[w]))
+				return fail(v, e, CORE_ENUM, "wheel %s state is not finite",
+				            wheel_name[w]);
+	}
 	if (fabs(s->yaw_rate_rad_s) > 20.0 || fabs(s->vx_mps) > 150.0 || fabs(s->vy_mps) > 150.0)
 		return fail(v, e, CORE_ENUM,
 		            "divergence: yaw rate %.3g rad/s, vx %.3g m/s, vy %.3g m/s out of any "
@@ -584,64 +600,67 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 
 /* ---- recording ---- */
 
+/* The trace's channels: quantity, unit (measurement-format.md), the veh_state
+ * field. One list for the channel table and for the per-step stores. */
+#define VEH_CHANNELS(X)                                                                            \
+	X("time", "s", t_s)                                                                        \
+	X("steer_angle", "deg", steer_angle_rad)                                                   \
+	X("steer_rate", "deg_s", steer_rate_rad_s)                                                 \
+	X("steer_torque", "Nm", steer_torque_nm)                                                   \
+	X("speed", "kph", speed_mps)                                                               \
+	X("yaw_rate", "deg_s", yaw_rate_rad_s)                                                     \
+	X("lat_accel", "m_s2", ay_mps2)                                                            \
+	X("long_accel", "m_s2", ax_mps2)                                                           \
+	X("sideslip", "deg", sideslip_rad)                                                         \
+	X("rack_pos", "mm", rack_pos_m)                                                            \
+	X("rack_force", "N", rack_force_n)                                                         \
+	X("kingpin_torque", "Nm", kingpin_torque_nm)                                               \
+	X("assist_torque", "Nm", assist_torque_nm)                                                 \
+	X("throttle", "1", throttle)                                                               \
+	X("brake", "1", brake)                                                                     \
+	X("pos_x", "m", pos_m[0])                                                                  \
+	X("pos_y", "m", pos_m[1])                                                                  \
+	X("pos_z", "m", pos_m[2])                                                                  \
+	X("heading", "rad", heading_rad)                                                           \
+	X("roll", "rad", roll_rad)                                                                 \
+	X("pitch", "rad", pitch_rad)                                                               \
+	X("road_wheel_angle_fl", "deg", road_wheel_angle_rad[0])                                   \
+	X("road_wheel_angle_fr", "deg", road_wheel_angle_rad[1])                                   \
+	X("road_wheel_angle_rl", "deg", road_wheel_angle_rad[2])                                   \
+	X("road_wheel_angle_rr", "deg", road_wheel_angle_rad[3])                                   \
+	X("wheel_spin_fl", "rad", wheel_spin_rad[0])                                               \
+	X("wheel_spin_fr", "rad", wheel_spin_rad[1])                                               \
+	X("wheel_spin_rl", "rad", wheel_spin_rad[2])                                               \
+	X("wheel_spin_rr", "rad", wheel_spin_rad[3])                                               \
+	X("susp_travel_fl", "m", susp_travel_m[0])                                                 \
+	X("susp_travel_fr", "m", susp_travel_m[1])                                                 \
+	X("susp_travel_rl", "m", susp_travel_m[2])                                                 \
+	X("susp_travel_rr", "m", susp_travel_m[3])                                                 \
+	X("tire_fx_fl", "N", tire_fx_n[0])                                                         \
+	X("tire_fx_fr", "N", tire_fx_n[1])                                                         \
+	X("tire_fx_rl", "N", tire_fx_n[2])                                                         \
+	X("tire_fx_rr", "N", tire_fx_n[3])                                                         \
+	X("tire_fy_fl", "N", tire_fy_n[0])                                                         \
+	X("tire_fy_fr", "N", tire_fy_n[1])                                                         \
+	X("tire_fy_rl", "N", tire_fy_n[2])                                                         \
+	X("tire_fy_rr", "N", tire_fy_n[3])                                                         \
+	X("tire_fz_fl", "N", tire_fz_n[0])                                                         \
+	X("tire_fz_fr", "N", tire_fz_n[1])                                                         \
+	X("tire_fz_rl", "N", tire_fz_n[2])                                                         \
+	X("tire_fz_rr", "N", tire_fz_n[3])                                                         \
+	X("tire_mz_fl", "Nm", tire_mz_nm[0])                                                       \
+	X("tire_mz_fr", "Nm", tire_mz_nm[1])                                                       \
+	X("tire_mz_rl", "Nm", tire_mz_nm[2])                                                       \
+	X("tire_mz_rr", "Nm", tire_mz_nm[3])
+
 typedef struct chan {
 	const char *quantity, *unit;
 	size_t off;
 } chan;
 
-#define S(x) offsetof(veh_state, x)
-static const chan chans[] = {
-        {"time", "s", S(t_s)},
-        {"steer_angle", "deg", S(steer_angle_rad)},
-        {"steer_rate", "deg_s", S(steer_rate_rad_s)},
-        {"steer_torque", "Nm", S(steer_torque_nm)},
-        {"speed", "kph", S(speed_mps)},
-        {"yaw_rate", "deg_s", S(yaw_rate_rad_s)},
-        {"lat_accel", "m_s2", S(ay_mps2)},
-        {"long_accel", "m_s2", S(ax_mps2)},
-        {"sideslip", "deg", S(sideslip_rad)},
-        {"rack_pos", "mm", S(rack_pos_m)},
-        {"rack_force", "N", S(rack_force_n)},
-        {"kingpin_torque", "Nm", S(kingpin_torque_nm)},
-        {"assist_torque", "Nm", S(assist_torque_nm)},
-        {"throttle", "1", S(throttle)},
-        {"brake", "1", S(brake)},
-        {"pos_x", "m", S(pos_m[0])},
-        {"pos_y", "m", S(pos_m[1])},
-        {"pos_z", "m", S(pos_m[2])},
-        {"heading", "rad", S(heading_rad)},
-        {"roll", "rad", S(roll_rad)},
-        {"pitch", "rad", S(pitch_rad)},
-        {"road_wheel_angle_fl", "deg", S(road_wheel_angle_rad[0])},
-        {"road_wheel_angle_fr", "deg", S(road_wheel_angle_rad[1])},
-        {"road_wheel_angle_rl", "deg", S(road_wheel_angle_rad[2])},
-        {"road_wheel_angle_rr", "deg", S(road_wheel_angle_rad[3])},
-        {"wheel_spin_fl", "rad", S(wheel_spin_rad[0])},
-        {"wheel_spin_fr", "rad", S(wheel_spin_rad[1])},
-        {"wheel_spin_rl", "rad", S(wheel_spin_rad[2])},
-        {"wheel_spin_rr", "rad", S(wheel_spin_rad[3])},
-        {"susp_travel_fl", "m", S(susp_travel_m[0])},
-        {"susp_travel_fr", "m", S(susp_travel_m[1])},
-        {"susp_travel_rl", "m", S(susp_travel_m[2])},
-        {"susp_travel_rr", "m", S(susp_travel_m[3])},
-        {"tire_fx_fl", "N", S(tire_fx_n[0])},
-        {"tire_fx_fr", "N", S(tire_fx_n[1])},
-        {"tire_fx_rl", "N", S(tire_fx_n[2])},
-        {"tire_fx_rr", "N", S(tire_fx_n[3])},
-        {"tire_fy_fl", "N", S(tire_fy_n[0])},
-        {"tire_fy_fr", "N", S(tire_fy_n[1])},
-        {"tire_fy_rl", "N", S(tire_fy_n[2])},
-        {"tire_fy_rr", "N", S(tire_fy_n[3])},
-        {"tire_fz_fl", "N", S(tire_fz_n[0])},
-        {"tire_fz_fr", "N", S(tire_fz_n[1])},
-        {"tire_fz_rl", "N", S(tire_fz_n[2])},
-        {"tire_fz_rr", "N", S(tire_fz_n[3])},
-        {"tire_mz_fl", "Nm", S(tire_mz_nm[0])},
-        {"tire_mz_fr", "Nm", S(tire_mz_nm[1])},
-        {"tire_mz_rl", "Nm", S(tire_mz_nm[2])},
-        {"tire_mz_rr", "Nm", S(tire_mz_nm[3])},
-};
-#undef S
+#define CHAN_ROW(q, u, f) {q, u, offsetof(veh_state, f)},
+static const chan chans[] = {VEH_CHANNELS(CHAN_ROW)};
+#undef CHAN_ROW
 enum { N_CHANS = (int)(sizeof chans / sizeof chans[0]) };
 
 int veh_trace_setup(const veh *v, tr_trace *t, core_err *e)
@@ -714,14 +733,26 @@ void veh_trace_scene_meta(const veh_def *d, tr_trace *t)
 
 int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 {
-	double row[N_CHANS];
-	for (int i = 0; i < N_CHANS; i++) {
-		row[i] = *(const double *)((const char *)&v->st + chans[i].off);
-		if (!isfinite(row[i]))
-			return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
-			                   chans[i].quantity);
-	}
-	if (tr_append(t, row) < 0)
+	CORE_ASSERT(t->n_channels == N_CHANS);
+	if (t->n_samples == t->cap && tr_reserve(t, t->cap ? 2 * t->cap : 1024) != CORE_OK)
 		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
+	/* stores straight into the columns; x * 0 is NaN for a NaN or an
+	 * infinity and 0 otherwise, so one test covers the row */
+	const veh_state *s = &v->st;
+	const size_t n = t->n_samples;
+	double bad = 0.0;
+	int k = 0;
+#define CHAN_STORE(q, u, f)                                                                        \
+	t->ch[k++].v[n] = s->f;                                                                    \
+	bad += s->f * 0.0;
+	VEH_CHANNELS(CHAN_STORE)
+#undef CHAN_STORE
+	if (!(bad == 0.0)) {
+		for (int i = 0; i < N_CHANS; i++)
+			if (!isfinite(t->ch[i].v[n]))
+				return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
+				                   chans[i].quantity);
+	}
+	t->n_samples = n + 1;
 	return CORE_OK;
 }
