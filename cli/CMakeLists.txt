@@ -28,9 +28,26 @@ function(steerlab_cli target)
 	endif()
 endfunction()
 
-add_executable(steerlab ${STEERLAB_CLI_SOURCES})
+add_executable(steerlab ${STEERLAB_CLI_SOURCES} plplot_lazy.c)
 target_compile_definitions(steerlab PRIVATE STEERLAB_LIGHT=1)
 steerlab_cli(steerlab)
+# PLplot on first use (plplot_lazy.c): the library's soname for dlopen, and
+# --as-needed so the linker drops libplplot (and what it pulls in) from the
+# needed libraries once plplot_lazy.c defines every PLplot function used;
+# -O1 for the linker's optimised hash tables (faster symbol lookup at start).
+set(_plplot_so "")
+foreach(_lib ${PLPLOT_LINK_LIBRARIES})
+	if(_lib MATCHES "libplplot\\.so")
+		get_filename_component(_real "${_lib}" REALPATH)
+		get_filename_component(_name "${_real}" NAME)
+		string(REGEX REPLACE "^(libplplot\\.so\\.[0-9]+).*$" "\\1" _plplot_so "${_name}")
+	endif()
+endforeach()
+if(_plplot_so)
+	target_compile_definitions(steerlab PRIVATE STEERLAB_PLPLOT_SONAME="${_plplot_so}")
+endif()
+target_link_libraries(steerlab PRIVATE ${CMAKE_DL_LIBS})
+target_link_options(steerlab PRIVATE -Wl,--as-needed -Wl,-O1)
 
 add_executable(steerlab-gfx ${STEERLAB_CLI_SOURCES} cmd_demo.c cmd_drive_view.c cmd_render.c)
 steerlab_cli(steerlab-gfx)

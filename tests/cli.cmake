@@ -17,6 +17,7 @@ set(STEERLAB_CLI_CASES
 	bench_perf
 	bench_default_runs_everything
 	light_without_drawing_libraries
+	light_plots_on_first_use
 	gfx_missing_named
 )
 foreach(c ${STEERLAB_CLI_CASES})

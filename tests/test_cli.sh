@@ -31,6 +31,16 @@ light_without_drawing_libraries)
 		fail "steerlab-gfx does not link OSMesa"
 	run render --help; expect_rc 0; expect_out "usage: steerlab render"
 	run demo --help; expect_rc 0; expect_out "demo" ;;
+light_plots_on_first_use)
+	# steerlab does not link PLplot (cli/plplot_lazy.c): it loads it when a
+	# command first draws, and the plots come out as before
+	readelf -d "$bin" | grep NEEDED | grep -q plplot && fail "steerlab links libplplot"
+	run compare-engines weave --vehicle ev --duration 0.3 --quiet -o "$tmp/plots"
+	expect_rc 0; expect_out "wrote"
+	for f in yaw_rate_steer_torque step_times; do
+		[ "$(head -c 4 "$tmp/plots/$f.png" | od -An -c | tr -d ' ')" = "211PNG" ] ||
+			fail "$f.png is not a PNG"
+	done ;;
 gfx_missing_named)
 	# a steerlab copied away from its steerlab-gfx says what is missing
 	mkdir -p "$tmp/lonely"; cp "$bin" "$tmp/lonely/steerlab"
