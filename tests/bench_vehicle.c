@@ -13,6 +13,9 @@
  *    every sample recorded into the trace; min / median / max wall time over
  *    REPEATS runs and the factor faster than real time. Writing the CSV is
  *    timed apart.
+ * 3. The phases of that run on their own, over 20 x REPEATS repetitions:
+ *    reading the vehicle file (veh_def_load), building the vehicle
+ *    (veh_create, massless), and the run (veh_run: build + steps + trace).
  */
 #include "vehicle.h"
 
@@ -106,6 +109,55 @@ static int step_bench(const veh_def *d, veh_engine eng, int parts, double *media
 	return 0;
 }
 
+/* 3: each phase of the end-to-end run timed alone (CPU 0 or not, the
+ * minimum is the figure that compares) */
+static int phase_bench(const char *path, int reps)
+{
+	double *tl = malloc((size_t)reps * sizeof(double));
+	double *tc = malloc((size_t)reps * sizeof(double));
+	double *tr = malloc((size_t)reps * sizeof(double));
+	core_err e;
+	core_err_clear(&e);
+	for (int r = 0; r < reps; r++) {
+		veh_def d;
+		long long t0 = core_now_ns();
+		if (veh_def_load(path, &d, &e))
+			return printf("%s\n", e.msg), 1;
+		long long t1 = core_now_ns();
+		veh_create_def cd = veh_create_default_def();
+		veh *v = NULL;
+		if (veh_create(&d, &cd, &v, &e))
+			return printf("create: %s\n", e.msg), 1;
+		long long t2 = core_now_ns();
+		veh_destroy(v);
+		tl[r] = 1e-9 * (double)(t1 - t0);
+		tc[r] = 1e-9 * (double)(t2 - t1);
+		if (r % 20 == 0) { /* the whole run: fewer repetitions */
+			veh_run_def rd = veh_run_default_def();
+			rd.maneuver.duration_s = 10.0;
+			veh_maneuver_def_for_vehicle(&d, &rd.maneuver);
+			tr_trace *t = NULL;
+			veh_run_result res;
+			long long t3 = core_now_ns();
+			if (veh_run(&d, &rd, &t, &res, &e))
+				return printf("run: %s\n", e.msg), 1;
+			tr[r / 20] = 1e-9 * (double)(core_now_ns() - t3);
+			tr_destroy(t);
+		}
+	}
+	core_stats l = core_stats_compute(tl, (size_t)reps);
+	core_stats c = core_stats_compute(tc, (size_t)reps);
+	core_stats u = core_stats_compute(tr, (size_t)(reps + 19) / 20);
+	printf("phases, min / median: veh_def_load %.3f / %.3f ms, veh_create %.3f / %.3f ms "
+	       "(%d runs); veh_run (build + 10000 steps + trace) %.1f / %.1f ms (%d runs)\n",
+	       1e3 * l.min, 1e3 * l.median, 1e3 * c.min, 1e3 * c.median, reps, 1e3 * u.min,
+	       1e3 * u.median, (reps + 19) / 20);
+	free(tl);
+	free(tc);
+	free(tr);
+	return 0;
+}
+
 int main(int argc, char **argv)
 {
 	const char *name = argc > 1 ? argv[1] : "eps_car";
@@ -176,5 +228,5 @@ int main(int argc, char **argv)
 	free(wall);
 	free(csv);
 	free(cpu);
-	return 0;
+	return phase_bench(path, 20 * reps);
 }
