@@ -812,7 +812,8 @@ static int rack_inertia_case(const char *name)
 	double far = 0.4, kg_far;
 	core_err_clear(&e);
 	ENSURE(veh_rack_inertia_table(&m, ENG_MASSLESS, &far, 1, &kg_far, &e) != 0);
-	ENSURE(strstr(e.msg, "corner fl: the links do not close") != NULL);
+	ENSURE(strstr(e.msg, "corner fl: the steering linkage") != NULL);
+	ENSURE(strstr(e.msg, "before the rack's clamp at 400.0 mm") != NULL);
 	return 0;
 }
 

@@ -303,6 +303,52 @@ static double energy2(const corner_pose *cp, int rigid, const double u[7])
 	return T;
 }
 
+/* Determinant of the pose Jacobian (five link rows and the wheel centre's
+ * height) at the current pose: it passes through zero, and changes sign,
+ * where the linkage goes over centre (the tie rod in line with the steering
+ * arm), beyond which the rack cannot drive the wheel. */
+static double pose_det(const corner_pose *cp)
+{
+	double M[6][6];
+	for (int l = 0; l < 5; l++) {
+		double e[3], r[3], t[3];
+		sub3(e, cp->outer[l], cp->inner[l]);
+		double L = norm3(e);
+		sub3(r, cp->outer[l], cp->p);
+		cross3(t, r, e);
+		for (int k = 0; k < 3; k++) {
+			M[l][k] = e[k] / L;
+			M[l][3 + k] = t[k] / L;
+		}
+	}
+	for (int k = 0; k < 6; k++)
+		M[5][k] = k == 2 ? 1.0 : 0.0;
+	double det = 1.0;
+	for (int k = 0; k < 6; k++) {
+		int p = k;
+		for (int i = k + 1; i < 6; i++)
+			if (fabs(M[i][k]) > fabs(M[p][k]))
+				p = i;
+		if (p != k) {
+			det = -det;
+			for (int q = 0; q < 6; q++) {
+				double t = M[k][q];
+				M[k][q] = M[p][q];
+				M[p][q] = t;
+			}
+		}
+		det *= M[k][k];
+		if (M[k][k] == 0.0)
+			return 0.0;
+		for (int i = k + 1; i < 6; i++) {
+			double f = M[i][k] / M[k][k];
+			for (int q = k; q < 6; q++)
+				M[i][q] -= f * M[k][q];
+		}
+	}
+	return det;
+}
+
 /* the corner's m_eff at the current pose (pose_links done) */
 static int corner_mass_at(const corner_pose *cp, int rigid, double *kg)
 {
@@ -340,6 +386,57 @@ static int corner_mass_at(const corner_pose *cp, int rigid, double *kg)
 	return 1;
 }
 
+/* cos of the angle between two rotations: (trace(A B^T) - 1) / 2 */
+static double rot_cos(double A[3][3], double B[3][3])
+{
+	double tr = 0.0;
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			tr += A[i][j] * B[i][j];
+	return 0.5 * (tr - 1.0);
+}
+
+/* Continues the pose from rack travel *x to x1 in steps of at most 5 mm,
+ * halved wherever Newton fails or the upright would jump (more than 0.1 rad
+ * or 20 mm a step: another branch of the linkage); ends at x1 (0), or where
+ * the linkage locks (1) or goes over centre (2), in *x. */
+static int march(corner_pose *cp, double det0, double *x, double x1)
+{
+	const double h_max = 0.005, h_min = 1e-5;
+	double h = h_max;
+	int why = 0;
+	while (*x != x1) {
+		double step = fmin(h, fabs(x1 - *x));
+		double xs = x1 > *x ? *x + step : *x - step;
+		if (step == fabs(x1 - *x))
+			xs = x1;
+		corner_pose before = *cp;
+		int ok = pose_solve(cp, xs);
+		why = ok ? 0 : 1;
+		if (ok) {
+			double d[3];
+			sub3(d, cp->p, before.p);
+			ok = rot_cos(cp->R, before.R) > cos(0.1) && norm3(d) < 0.02;
+		}
+		if (ok && !(pose_det(cp) * det0 > 0.0)) {
+			ok = 0;
+			why = 2;
+		}
+		if (ok) {
+			*x = xs;
+			h = fmin(h_max, 2.0 * h);
+			continue;
+		}
+		*cp = before;
+		h *= 0.5;
+		if (h < h_min) {
+			*x = xs;
+			return why ? why : 1;
+		}
+	}
+	return 0;
+}
+
 int veh_rack_inertia_table(const veh_mb_def *m, eng_kind kind, const double *travel_m, int n,
                            double *kg, core_err *e)
 {
@@ -365,25 +462,23 @@ int veh_rack_inertia_table(const veh_mb_def *m, eng_kind kind, const double *tra
 			cp.len[l] = norm3(d);
 		}
 		double x = 0.0;
+		const char *nm = m->name ? m->name : "vehicle";
+		pose_links(&cp, 0.0);
+		const double det0 = pose_det(&cp);
 		for (int i = 0; i < n; i++) {
-			/* continue from the last pose in steps of at most 5 mm */
 			double x1 = travel_m[i];
-			int steps = (int)ceil(fabs(x1 - x) / 0.005);
-			for (int s = 1; s <= steps; s++)
-				if (!pose_solve(&cp, x + (x1 - x) * s / steps))
-					return core_errorf(
-					        e, CORE_ERANGE,
-					        "%s: corner %s: the links do not close at "
-					        "rack travel %.1f mm (the steering "
-					        "geometry locks before the rack's clamp "
-					        "at %.1f mm)",
-					        m->name ? m->name : "vehicle", corner_name[w],
-					        1e3 * (x + (x1 - x) * s / steps),
-					        1e3 * m->rack_travel_max_m);
-			if (steps == 0 && !pose_solve(&cp, x1))
-				return core_errorf(e, CORE_ERANGE,
-				                   "%s: corner %s: no pose at design",
-				                   m->name ? m->name : "vehicle", corner_name[w]);
+			int why = march(&cp, det0, &x, x1);
+			if (why)
+				return core_errorf(
+				        e, CORE_ERANGE,
+				        "%s: corner %s: the steering linkage %s at rack travel "
+				        "%.1f mm, "
+				        "before the rack's clamp at %.1f mm",
+				        nm, corner_name[w],
+				        why == 1 ? "locks (the links do not close)"
+				                 : "goes over centre (the tie rod in line with the "
+				                   "steering arm)",
+				        1e3 * x, 1e3 * m->rack_travel_max_m);
 			x = x1;
 			pose_links(&cp, x);
 			double mk;
