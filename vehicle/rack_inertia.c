@@ -20,7 +20,11 @@
  *      the chassis (the ride height the car runs at): six equations (five
  *      link lengths, one height) in six unknowns (wheel-centre position and a
  *      rotation), Newton's method, continued from the design position in
- *      steps of at most 5 mm of travel;
+ *      steps of at most 5 mm of travel, halved where Newton fails or the
+ *      upright would jump to another branch of the linkage; where the links
+ *      stop closing (a fold) or the linkage goes over centre (the
+ *      determinant of the pose Jacobian changes sign) before x, the error
+ *      names the corner and the travel;
  *   2. the link Jacobian A (5 x 6) of the upright twist nu = (v at the wheel
  *      centre, w) at that pose: A nu = b x', with b the tie rod's direction
  *      along the rack axis;
