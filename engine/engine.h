@@ -34,6 +34,7 @@
 #define ENG_MAX_JOINTS  64
 #define ENG_MAX_ROWS    192 /* constraint equations (massless engine) */
 #define ENG_MAX_SPRINGS 32
+#define ENG_MAX_COUPLES 8
 #define ENG_MAX_ROTORS  8
 #define ENG_NAME_LEN    48
 #define ENG_GROUND      (-1) /* body index of the fixed world */
@@ -68,6 +69,11 @@ typedef struct eng_world_def {
 	 * for angular rows) or a non-finite state fails and restores the state. */
 	double max_violation; /* default 1e-2 */
 	double singular_tol;  /* relative pivot tolerance, default 1e-10 */
+	/* Massless: the star path (a hub body and leaves joined only to it, four
+	 * or eight of them, as the vehicle's chassis and uprights) is taken when
+	 * the topology allows; general_solver = 1 keeps the general block
+	 * elimination (the same system, for checking one against the other). */
+	int general_solver;
 } eng_world_def;
 
 eng_world_def eng_default_world_def(void);
@@ -191,6 +197,12 @@ int eng_spring_add(eng_world *w, const eng_spring_def *def, core_err *e);
 double eng_spring_length_m(const eng_world *w, int spring);
 /* Force pushing the ends apart during the last step, N (+ compression). */
 double eng_spring_force_n(const eng_world *w, int spring);
+/* An anti-roll coupling of two springs (an anti-roll bar): the force
+ * k (c_a - c_b), with c = l0 - l each spring's compression, pushes spring a's
+ * ends apart and spring b's together along their lines, at their ends; no
+ * damping. It is not part of eng_spring_force_n. Returns its index. */
+int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness_n_m,
+                      core_err *e);
 
 /* ---- rotors (spinning wheels) ---------------------------------------- */
 /* A wheel carried by a body on a revolute bearing. ODE: its own body and a
@@ -240,6 +252,7 @@ typedef struct eng_info {
 	int coordinates;     /* 6 per body (+1 per rotor on massless) */
 	int dae_size;        /* size of the system of seed 000 eq. 2: coordinates + constraints */
 	int factor_nonzeros; /* massless: entries in the block factor, ODE: 0 */
+	int star;            /* massless: the star path solves it (known from the first step) */
 } eng_info;
 
 void eng_world_info(const eng_world *w, eng_info *out);

@@ -78,6 +78,7 @@
 #include <stdlib.h>
 
 #include "eng_internal.h"
+#include "mls_star.h"
 
 typedef struct mls_node {
 	int is_group;
@@ -125,13 +126,16 @@ struct eng_mls {
 	double sspin[ENG_MAX_ROTORS], sangle[ENG_MAX_ROTORS];
 	int body_node[ENG_MAX_BODIES];
 	int row_node[ENG_MAX_ROWS], row_local[ENG_MAX_ROWS];
+	mls_star star; /* the vehicle's topology, when it applies (mls_star.h) */
 };
 
 int eng_mls_create(eng_world *w, core_err *e)
 {
-	w->mls = calloc(1, sizeof *w->mls);
+	/* the star path's vectors want their own alignment */
+	w->mls = aligned_alloc(_Alignof(eng_mls), sizeof *w->mls);
 	if (!w->mls)
 		return core_errorf(e, CORE_ENOMEM, "massless: out of memory");
+	memset(w->mls, 0, sizeof *w->mls);
 	return 0;
 }
 
@@ -221,6 +225,120 @@ static void bs_set(bitset *b, int i)
 static int bs_has(const bitset *b, int i)
 {
 	return (int)((b->w[i >> 6] >> (i & 63)) & 1ULL);
+}
+
+/* The star path applies when every group joins a leaf to one hub body,
+ * every body but the hub is the leaf of exactly one group, the groups have
+ * the same size, and there are MLS_LANES or 2 MLS_LANES leaves. */
+static void star_plan(eng_world *w, eng_mls *s)
+{
+	mls_star *st = &s->star;
+	st->on = 0;
+	memset(st->is_leaf, 0, sizeof st->is_leaf);
+	const int nleaf = w->nb - 1, ngroup = s->nn - w->nb;
+	if (w->def.general_solver || nleaf < MLS_LANES || nleaf % MLS_LANES ||
+	    nleaf > MLS_STAR_LEAF || ngroup != nleaf)
+		return;
+	int cnt[ENG_MAX_BODIES] = {0}, ng = s->node[w->nb].n;
+	for (int g = w->nb; g < s->nn; g++) {
+		const mls_node *gn = &s->node[g];
+		if (gn->ba < 0 || gn->bb < 0 || gn->n != ng || ng > MLS_STAR_ROWS)
+			return;
+		cnt[gn->ba]++;
+		cnt[gn->bb]++;
+	}
+	int hub = -1;
+	for (int b = 0; b < w->nb; b++) {
+		if (cnt[b] == ngroup)
+			hub = b;
+		else if (cnt[b] != 1)
+			return;
+	}
+	if (hub < 0)
+		return;
+	int i = 0;
+	for (int b = 0; b < w->nb; b++) {
+		if (b == hub)
+			continue;
+		const mls_node *gn = NULL;
+		for (int g = w->nb; g < s->nn; g++)
+			if (s->node[g].ba == b || s->node[g].bb == b)
+				gn = &s->node[g];
+		CORE_ASSERT(gn);
+		st->leaf[i] = b;
+		st->is_leaf[b] = 1;
+		st->leaf_off[i] = s->node[s->body_node[b]].vec_off;
+		for (int r = 0; r < ng; r++) {
+			st->row[i][r] = gn->row[r];
+			st->joint[i][r] = gn->joint[r];
+			st->leaf_a[i][r] = w->joint[gn->joint[r]].a == b;
+			st->row_off[i][r] = gn->vec_off + r;
+		}
+		const int ch = i / MLS_LANES, l = i % MLS_LANES;
+		for (int a = 0; a < 3; a++)
+			for (int c = 0; c < 3; c++)
+				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c],
+				st->c[ch].ib[a][c][l] = w->body[b].Ib[a][c];
+		i++;
+	}
+	/* direct rows: every row a distance link, a sliding end on the hub */
+	st->direct = 1;
+	for (i = 0; i < nleaf; i++)
+		for (int r = 0; r < ng; r++) {
+			const eng_joint *j = &w->joint[st->joint[i][r]];
+			if (j->type != ENG_JOINT_DISTANCE || (j->slides && j->a != hub))
+				st->direct = 0;
+		}
+	for (i = 0; i < nleaf && st->direct; i++) {
+		mls_star_chunk *c = &st->c[i / MLS_LANES];
+		const int l = i % MLS_LANES;
+		for (int r = 0; r < ng; r++) {
+			const eng_joint *j = &w->joint[st->joint[i][r]];
+			const double *ph = j->a == hub ? j->pa : j->pb;
+			const double *pl = j->a == hub ? j->pb : j->pa;
+			st->slides[i][r] = j->slides;
+			for (int k = 0; k < 3; k++) {
+				c->ph[r][k][l] = ph[k];
+				c->pl[r][k][l] = pl[k];
+				c->us[r][k][l] = j->slides ? j->us[k] : 0.0;
+			}
+			c->len[r][l] = j->length;
+			c->ilen[r][l] = 1.0 / j->length;
+			st->row_leaf[st->row[i][r]] = (short)i;
+			st->row_r[st->row[i][r]] = (short)r;
+		}
+	}
+	/* springs in lanes: one per leaf, between it and the hub */
+	st->springs = w->ns == nleaf;
+	for (i = 0; i < nleaf && st->springs; i++) {
+		int found = -1, b = st->leaf[i];
+		for (int k = 0; k < w->ns; k++) {
+			const eng_spring *sp = &w->spring[k];
+			if ((sp->a == b && sp->b == hub) || (sp->b == b && sp->a == hub))
+				found = found < 0 ? k : -2;
+		}
+		if (found < 0) {
+			st->springs = 0;
+			break;
+		}
+		const eng_spring *sp = &w->spring[found];
+		mls_star_chunk *c = &st->c[i / MLS_LANES];
+		const int l = i % MLS_LANES;
+		st->spring_of[i] = found;
+		for (int k = 0; k < 3; k++) {
+			c->sph[k][l] = sp->a == hub ? sp->pa[k] : sp->pb[k];
+			c->spl[k][l] = sp->a == hub ? sp->pb[k] : sp->pa[k];
+		}
+		c->sk[l] = sp->k;
+		c->sc[l] = sp->c;
+		c->sl0[l] = sp->l0;
+		c->spre[l] = sp->preload;
+	}
+	st->nch = nleaf / MLS_LANES;
+	st->ng = ng;
+	st->hub = hub;
+	st->hub_off = s->node[s->body_node[hub]].vec_off;
+	st->on = 1;
 }
 
 int eng_mls_finalize(eng_world *w, core_err *e)
@@ -410,6 +528,7 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 			CORE_ASSERT(gn->j_off[k] >= 0);
 		}
 	}
+	star_plan(w, s);
 	return 0;
 }
 
@@ -539,6 +658,12 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
 	double *F = s->F;
+	if (s->star.on) {
+		for (int b = 0; b < w->nb; b++)
+			if (!s->star.direct || !s->star.is_leaf[b])
+				eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
+	}
 	memset(F, 0, (size_t)s->nf * sizeof *F);
 	for (int b = 0; b < w->nb; b++) {
 		mls_node *nd = &s->node[s->body_node[b]];
@@ -689,6 +814,10 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 /* x (node-vector layout) <- K^-1 x */
 MLS_SCALAR static void solve(eng_mls *s, double *x)
 {
+	if (s->star.on) {
+		mls_star_solve(&s->star, x);
+		return;
+	}
 	for (int p = 0; p < s->nn; p++) {
 		const mls_node *nd = &s->node[s->order[p]];
 		MLS_DISPATCH(fwd, s, nd, x)
@@ -780,6 +909,17 @@ static int fail_diverged(eng_world *w, core_err *e, int worst, double viol)
 	                   viol, w->def.max_violation);
 }
 
+/* The force elements (springs with their couplings): in the star's lanes
+ * when it holds them all. */
+void eng_mls_springs(eng_world *w)
+{
+	const mls_star *st = &w->mls->star;
+	if (st->on && st->springs)
+		mls_star_springs(w, st);
+	else
+		eng_springs_apply(w);
+}
+
 int eng_mls_step(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
@@ -796,30 +936,39 @@ int eng_mls_step(eng_world *w, core_err *e)
 		v3_cross(t, c->w, a);
 		v3_axpy(c->t, -r->Is * W, t);
 	}
-	w->drive_start = 1;
-	rows_all(w);
-	w->drive_start = 0;
-	/* drift at the start of the step */
-	w->drift.pos_max = 0.0;
-	w->drift.vel_max = 0.0;
-	w->drift.worst_joint = -1;
-	for (int i = 0; i < w->nj; i++)
-		for (int r = 0; r < w->joint[i].nrows; r++) {
-			const eng_row *row = &w->row[w->joint[i].row0 + r];
-			if (fabs(row->phi) > w->drift.pos_max) {
-				w->drift.pos_max = fabs(row->phi);
-				w->drift.worst_joint = i;
+	const int direct = s->star.on && s->star.direct;
+	if (direct) { /* rows, right-hand side and drift in the star's lanes */
+		mls_star_rows(w, &s->star);
+	} else {
+		w->drive_start = 1;
+		rows_all(w);
+		w->drive_start = 0;
+		/* drift at the start of the step */
+		w->drift.pos_max = 0.0;
+		w->drift.vel_max = 0.0;
+		w->drift.worst_joint = -1;
+		for (int i = 0; i < w->nj; i++)
+			for (int r = 0; r < w->joint[i].nrows; r++) {
+				const eng_row *row = &w->row[w->joint[i].row0 + r];
+				if (fabs(row->phi) > w->drift.pos_max) {
+					w->drift.pos_max = fabs(row->phi);
+					w->drift.worst_joint = i;
+				}
+				if (fabs(row->phidot) > w->drift.vel_max)
+					w->drift.vel_max = fabs(row->phidot);
 			}
-			if (fabs(row->phidot) > w->drift.vel_max)
-				w->drift.vel_max = fabs(row->phidot);
-		}
+	}
 	int rc = factor(w, e);
 	if (rc < 0) {
 		restore_state(w);
 		return rc;
 	}
 	/* accelerations and multipliers: seed 000 eq. 2 */
+	if (direct)
+		mls_star_body_rhs(w, &s->star, x);
 	for (int b = 0; b < w->nb; b++) {
+		if (direct && s->star.is_leaf[b])
+			continue;
 		eng_body *bd = &w->body[b];
 		double *q = x + s->node[s->body_node[b]].vec_off, Iww[3], g[3];
 		m3_mul_v(Iww, s->Iw[b], bd->w); /* I_world as factor() formed it */
@@ -829,7 +978,8 @@ int eng_mls_step(eng_world *w, core_err *e)
 			q[3 + k] = bd->t[k] - g[k];
 		}
 	}
-	rhs_rows(w, x, 1);
+	if (!direct)
+		rhs_rows(w, x, 1);
 	solve(s, x);
 	for (int i = 0; i < w->nj; i++) {
 		eng_joint *j = &w->joint[i];
@@ -839,7 +989,11 @@ int eng_mls_step(eng_world *w, core_err *e)
 		}
 	}
 	/* semi-implicit Euler */
+	if (direct)
+		mls_star_integrate(w, &s->star, x, 0);
 	for (int b = 0; b < w->nb; b++) {
+		if (direct && s->star.is_leaf[b])
+			continue;
 		eng_body *bd = &w->body[b];
 		const double *a = x + s->node[s->body_node[b]].vec_off;
 		double dth[3];
@@ -858,7 +1012,9 @@ int eng_mls_step(eng_world *w, core_err *e)
 	/* position projection with the same factorisation */
 	double viol = 0.0;
 	int worst = -1;
-	if (w->nrows > 0) {
+	if (direct) {
+		mls_star_phi(w, &s->star, &viol, &worst);
+	} else if (w->nrows > 0) {
 		for (int i = 0; i < w->nj; i++) {
 			const eng_joint *j = &w->joint[i];
 			double phi[ENG_MAX_GROUP_ROWS];
@@ -872,14 +1028,21 @@ int eng_mls_step(eng_world *w, core_err *e)
 				}
 			}
 		}
+	}
+	if (w->nrows > 0) {
 		if (!(viol <= w->def.max_violation))
 			return fail_diverged(w, e, worst, viol);
 		if (w->def.project) {
 			for (int b = 0; b < w->nb; b++)
 				memset(x + s->node[s->body_node[b]].vec_off, 0, 6 * sizeof *x);
-			rhs_rows(w, x, 2);
+			if (!direct)
+				rhs_rows(w, x, 2);
 			solve(s, x);
+			if (direct)
+				mls_star_integrate(w, &s->star, x, 1);
 			for (int b = 0; b < w->nb; b++) {
+				if (direct && s->star.is_leaf[b])
+					continue;
 				eng_body *bd = &w->body[b];
 				const double *dq = x + s->node[s->body_node[b]].vec_off;
 				v3_add(bd->x, bd->x, dq);
@@ -910,6 +1073,21 @@ int eng_mls_step(eng_world *w, core_err *e)
 	}
 	clear_accumulators(w);
 	return 0;
+}
+
+void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6])
+{
+	const eng_mls *s = w->mls;
+	if (s->star.on && s->star.direct) {
+		mls_star_row_jac(w, &s->star, row, on_b, j);
+		return;
+	}
+	memcpy(j, on_b ? w->row[row].jb : w->row[row].ja, 6 * sizeof *j);
+}
+
+int eng_mls_star_on(const eng_world *w)
+{
+	return w->mls && w->mls->star.on;
 }
 
 int eng_mls_factor_size(const eng_world *w);

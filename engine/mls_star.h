@@ -1,0 +1,90 @@
+/*
+ * The massless solver's star path (mls_star.c): the KKT system of seed 000
+ * eq. 2 for a hub body (the chassis) and leaf bodies (the uprights), each
+ * leaf joined to the hub only, by one group of constraint rows of the same
+ * size (a corner's links). The leaves are condensed onto the hub four at a
+ * time, one leaf per SIMD lane; massless.c plans it at finalize and falls
+ * back to the general block elimination for any other topology.
+ */
+#ifndef STEERLAB_MLS_STAR_H
+#define STEERLAB_MLS_STAR_H
+
+#include "eng_internal.h"
+
+#define MLS_LANES      4
+#define MLS_STAR_CH    2 /* chunks of MLS_LANES leaves */
+#define MLS_STAR_LEAF  (MLS_LANES * MLS_STAR_CH)
+#define MLS_STAR_ROWS  6 /* rows of one leaf's group */
+
+/* the alignment is spelled out: without AVX, GCC would give a 32-byte
+ * vector 16-byte alignment in one file and 32 in another (an AVX clone) */
+typedef double mls_v4 __attribute__((vector_size(MLS_LANES * sizeof(double)), aligned(32)));
+typedef long long mls_m4 __attribute__((vector_size(MLS_LANES * sizeof(long long))));
+
+/* one chunk of MLS_LANES leaves, structure of arrays (lane = leaf) */
+typedef struct mls_star_chunk {
+	mls_v4 jl[MLS_STAR_ROWS][6]; /* the rows' Jacobian on the leaf */
+	mls_v4 jh[MLS_STAR_ROWS][6]; /* and on the hub */
+	mls_v4 y[MLS_STAR_ROWS][6];  /* M_leaf^-1 jl^T, row by row */
+	mls_v4 l[MLS_STAR_ROWS][MLS_STAR_ROWS]; /* G = jl M^-1 jl^T = L diag(d) L^T */
+	mls_v4 id[MLS_STAR_ROWS];               /* 1 / d */
+	mls_v4 x[MLS_STAR_ROWS][6];             /* G^-1 jh */
+	mls_v4 ibinv[3][3], ib[3][3];           /* I_body^-1, I_body (set at finalize) */
+	mls_v4 im, ma[6];                       /* 1/m, I_world^-1 (xx xy xz yy yz zz) */
+	mls_v4 u[6], z[MLS_STAR_ROWS];          /* solve: M^-1 Q, G^-1 (jl u - c) */
+	/* direct rows (all distance links, any sliding end on the hub) */
+	mls_v4 ph[MLS_STAR_ROWS][3], us[MLS_STAR_ROWS][3]; /* hub end, slide axis (hub axes) */
+	mls_v4 pl[MLS_STAR_ROWS][3];                       /* leaf end (leaf axes) */
+	mls_v4 len[MLS_STAR_ROWS], ilen[MLS_STAR_ROWS];
+	mls_v4 cr[MLS_STAR_ROWS]; /* the rows' right-hand side for the next solve */
+	/* springs: one per leaf, hub end and leaf end (body axes) */
+	mls_v4 sph[3], spl[3], sk, sc, sl0, spre;
+} mls_star_chunk;
+
+typedef struct mls_star {
+	int on;
+	int nch; /* chunks in use */
+	int ng;  /* rows per group */
+	int hub;
+	int hub_off;
+	int leaf[MLS_STAR_LEAF];
+	int leaf_off[MLS_STAR_LEAF];
+	int row[MLS_STAR_LEAF][MLS_STAR_ROWS];     /* global row */
+	int row_off[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* its multiplier in the solve vector */
+	int leaf_a[MLS_STAR_LEAF][MLS_STAR_ROWS];  /* the leaf is the joint's body a */
+	int joint[MLS_STAR_LEAF][MLS_STAR_ROWS];   /* the row's joint */
+	int direct; /* rows computed here, in lanes (w->row is not filled) */
+	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
+	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
+	char is_leaf[ENG_MAX_BODIES];
+	int springs;                   /* every spring joins the hub and one leaf, in lanes */
+	int spring_of[MLS_STAR_LEAF]; /* the leaf's spring */
+	mls_star_chunk c[MLS_STAR_CH];
+	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
+	double kid[6];
+} mls_star;
+
+/* Numeric factorisation for the step (rows in w->row, world inertia of the
+ * hub in Iw_hub). 0, or a core error naming the singular constraint. */
+int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_err *e);
+/* x (the general path's node-vector layout) <- K^-1 x; with direct rows
+ * the rows' right-hand side comes from the chunks' cr, not from x. */
+void mls_star_solve(mls_star *st, double *x);
+/* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi;
+ * the largest |Phi|, |Phi'| into w->drift. */
+void mls_star_rows(eng_world *w, mls_star *st);
+/* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
+ * joint. */
+void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst);
+/* eng_springs_apply (with the couplings) for the springs in lanes. */
+void mls_star_springs(eng_world *w, const mls_star *st);
+/* The leaves' generalised forces into x: f + m g and t - w x I_world w. */
+void mls_star_body_rhs(const eng_world *w, const mls_star *st, double *x);
+/* Semi-implicit Euler of the leaves (projection = 0: v += h a, x += h v,
+ * q by h w; 1: the projection's dq, velocities by dq / h), from the solve
+ * vector x, in lanes; massless.c steps the hub. */
+void mls_star_integrate(eng_world *w, const mls_star *st, const double *x, int projection);
+/* The Jacobian of global row `row` on body a (on_b = 0) or b, direct rows. */
+void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6]);
+
+#endif
