@@ -1,7 +1,7 @@
 /*
  * The vehicle step: multibody + tyres + road + steering (vehicle.h).
  *
- * Building the multibody def from the vehicle file (build_mb_def):
+ * Building the multibody def from the vehicle file (veh_build_mb_def):
  *   - hardpoints move from the file's per-axle frame (x from the axle line)
  *     to mb_vehicle.h's frame (origin below the front axle centre, rear axle
  *     at x = -L), the right corners mirrored;
@@ -21,7 +21,7 @@
  * steering sub-steps see the vehicle's feedback held constant over the
  * vehicle step, and an imposed wheel angle interpolated linearly across it.
  */
-#include "vehicle.h"
+#include "vehicle_internal.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -42,7 +42,7 @@ static double smooth_sign(double x, double scale)
 }
 
 /* where the rack inertia is probed: fractions of the multibody's rack clamp
- * (the end stops + 10 mm, build_mb_def) */
+ * (the end stops + 10 mm, veh_build_mb_def) */
 enum { RACK_TAB = 7 };
 static const double rack_tab_at[RACK_TAB] = {0.0, 0.3, 0.6, 0.75, 0.85, 0.92, 0.97};
 
@@ -143,7 +143,7 @@ static double kingpin_x_at(const veh_hardpoints *h, double z)
 	return l[0] + s * (u[0] - l[0]);
 }
 
-static int build_mb_def(const veh_def *d, veh_mb_def *m, core_err *e)
+int veh_build_mb_def(const veh_def *d, veh_mb_def *m, core_err *e)
 {
 	*m = veh_mb_default_def();
 	m->name = d->name;
@@ -218,61 +218,19 @@ veh_create_def veh_create_default_def(void)
 
 static void read_state(veh *v);
 
-/* The steering wheels' inertia seen at the rack, measured on a probe copy of
- * the multibody: the tie-rod force for a rack accelerated at +a and at -a
- * from the same state, F(+a) - F(-a) = -2 m a (gravity and springs cancel in
- * the difference). The rack is first moved to x0 in 40 steps (a smooth
- * ramp), then accelerated for 2 steps. */
-static int probe_rack_mass_at(const veh_mb_def *m, eng_kind kind, double dt, double x0,
-                              double *mass, core_err *e)
+/* The steering wheels' inertia seen at the rack over its travel (it grows
+ * toward lock as the steering arms turn: 4x on the EPS car): a table in
+ * |travel|, symmetric, from the kinematics (rack_inertia.c). */
+static int rack_mass_table(const veh_mb_def *m, eng_kind kind, double tab[RACK_TAB], core_err *e)
 {
-	const double a0 = 1.0;
-	const int n_ramp = 40;
-	double f[2];
-	for (int k = 0; k < 2; k++) {
-		veh_mb *mb = NULL;
-		int r = veh_mb_create(m, kind, dt, &mb, e);
-		if (r)
-			return r;
-		veh_mb_set_state_at_rest(mb, 0.0);
-		for (int i = 1; i <= n_ramp && !r; i++) {
-			double u = (double)i / n_ramp;
-			double x = x0 * 0.5 * (1.0 - cos(CORE_PI * u));
-			double xd = x0 * 0.5 * CORE_PI * sin(CORE_PI * u) / (n_ramp * dt);
-			veh_mb_set_rack(mb, x, xd);
-			r = veh_mb_step(mb, e);
-		}
-		double a = k ? -a0 : a0;
-		for (int i = 1; i <= 2 && !r; i++) {
-			double t = i * dt;
-			veh_mb_set_rack(mb, x0 + 0.5 * a * t * t, a * t);
-			r = veh_mb_step(mb, e);
-		}
-		f[k] = veh_mb_rack_force_n(mb);
-		veh_mb_destroy(mb);
-		if (r)
-			return r;
-	}
-	*mass = -(f[0] - f[1]) / (2.0 * a0);
-	if (!(*mass >= 0.0) || !isfinite(*mass))
-		*mass = 0.0;
-	return CORE_OK;
-}
-
-/* That inertia over the rack's travel (it grows toward lock as the steering
- * arms turn: 4x on the EPS car): a table in |travel|, symmetric. */
-static int probe_rack_mass(const veh_mb_def *m, eng_kind kind, double dt, double travel_m,
-                           double tab[RACK_TAB], core_err *e)
-{
-	for (int i = 0; i < RACK_TAB; i++) {
-		int r = probe_rack_mass_at(m, kind, dt, rack_tab_at[i] * travel_m, &tab[i], e);
-		if (r)
-			return r;
-		if (getenv("VEH_DEBUG_PROBE"))
-			fprintf(stderr, "rack inertia at %+.4f m: %.2f kg\n",
-			        rack_tab_at[i] * travel_m, tab[i]);
-	}
-	return CORE_OK;
+	double x[RACK_TAB];
+	for (int i = 0; i < RACK_TAB; i++)
+		x[i] = rack_tab_at[i] * m->rack_travel_max_m;
+	int r = veh_rack_inertia_table(m, kind, x, RACK_TAB, tab, e);
+	if (r == CORE_OK && getenv("VEH_DEBUG_PROBE"))
+		for (int i = 0; i < RACK_TAB; i++)
+			fprintf(stderr, "rack inertia at %+.4f m: %.2f kg\n", x[i], tab[i]);
+	return r;
 }
 
 static double rack_mass_at(const veh *v, double x_m)
@@ -298,7 +256,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		return core_errorf(e, CORE_ENOMEM, "vehicle: out of memory");
 	v->def = *def;
 	v->cd = *cd;
-	if ((r = build_mb_def(&v->def, &v->mbd, e))) {
+	if ((r = veh_build_mb_def(&v->def, &v->mbd, e))) {
 		free(v);
 		return r;
 	}
@@ -316,8 +274,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		 * steering's rack mass (the added-mass effect): the steering's rack
 		 * carries that inertia, as a function of travel, and the feedback is
 		 * the tie-rod force less its inertial part (veh_step). */
-		if ((r = probe_rack_mass(&v->mbd, kind, v->def.dt_s, v->mbd.rack_travel_max_m,
-		                         v->rack_mass_tab_kg, e))) {
+		if ((r = rack_mass_table(&v->mbd, kind, v->rack_mass_tab_kg, e))) {
 			veh_destroy(v);
 			return r;
 		}
@@ -471,30 +428,46 @@ static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
 }
 
 /* The state must stay finite and physical; names the first bad one. */
+static const struct {
+	const char *name;
+	size_t off;
+} state_fields[] = {
+#define F(x)                                                                                       \
+	{                                                                                          \
+#x, offsetof(veh_state, x)                                                         \
+	}
+        F(pos_m[0]),  F(pos_m[1]),   F(pos_m[2]),     F(heading_rad),     F(roll_rad),
+        F(pitch_rad), F(vx_mps),     F(vy_mps),       F(yaw_rate_rad_s),  F(ax_mps2),
+        F(ay_mps2),   F(rack_pos_m), F(rack_force_n), F(steer_angle_rad), F(steer_torque_nm),
+#undef F
+};
+
 static int check_state(veh *v, core_err *e)
 {
 	const veh_state *s = &v->st;
-	static const struct {
-		const char *name;
-		size_t off;
-	} sc[] = {
-#define F(x) {#x, offsetof(veh_state, x)}
-	        F(pos_m[0]),       F(pos_m[1]),        F(pos_m[2]),        F(heading_rad),
-	        F(roll_rad),       F(pitch_rad),       F(vx_mps),          F(vy_mps),
-	        F(yaw_rate_rad_s), F(ax_mps2),         F(ay_mps2),         F(rack_pos_m),
-	        F(rack_force_n),   F(steer_angle_rad), F(steer_torque_nm),
-#undef F
-	};
-	for (size_t i = 0; i < sizeof sc / sizeof sc[0]; i++) {
-		double x = *(const double *)((const char *)s + sc[i].off);
-		if (!isfinite(x))
-			return fail(v, e, CORE_ENUM, "chassis/steering state %s is not finite",
-			            sc[i].name);
-	}
+	/* x * 0 is NaN for a NaN or an infinity, 0 otherwise: one test for all
+	 * in the common case, the names only when one is bad */
+	double bad = 0.0;
+	for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++)
+		bad += *(const double *)((const char *)s + state_fields[i].off) * 0.0;
 	for (int w = 0; w < 4; w++)
-		if (!isfinite(s->road_wheel_angle_rad[w]) || !isfinite(s->susp_travel_m[w]) ||
-		    !isfinite(s->wheel_omega_rad_s[w]))
-			return fail(v, e, CORE_ENUM, "wheel %s state is not finite", wheel_name[w]);
+		bad += (s->road_wheel_angle_rad[w] + s->susp_travel_m[w] +
+		        s->wheel_omega_rad_s[w]) *
+		       0.0;
+	if (!(bad == 0.0)) {
+		for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++) {
+			double x = *(const double *)((const char *)s + state_fields[i].off);
+			if (!isfinite(x))
+				return fail(v, e, CORE_ENUM,
+				            "chassis/steering state %s is not finite",
+				            state_fields[i].name);
+		}
+		for (int w = 0; w < 4; w++)
+			if (!isfinite(s->road_wheel_angle_rad[w]) ||
+			    !isfinite(s->susp_travel_m[w]) || !isfinite(s->wheel_omega_rad_s[w]))
+				return fail(v, e, CORE_ENUM, "wheel %s state is not finite",
+				            wheel_name[w]);
+	}
 	if (fabs(s->yaw_rate_rad_s) > 20.0 || fabs(s->vx_mps) > 150.0 || fabs(s->vy_mps) > 150.0)
 		return fail(v, e, CORE_ENUM,
 		            "divergence: yaw rate %.3g rad/s, vx %.3g m/s, vy %.3g m/s out of any "
@@ -638,64 +611,67 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 
 /* ---- recording ---- */
 
+/* The trace's channels: quantity, unit (measurement-format.md), the veh_state
+ * field. One list for the channel table and for the per-step stores. */
+#define VEH_CHANNELS(X)                                                                            \
+	X("time", "s", t_s)                                                                        \
+	X("steer_angle", "deg", steer_angle_rad)                                                   \
+	X("steer_rate", "deg_s", steer_rate_rad_s)                                                 \
+	X("steer_torque", "Nm", steer_torque_nm)                                                   \
+	X("speed", "kph", speed_mps)                                                               \
+	X("yaw_rate", "deg_s", yaw_rate_rad_s)                                                     \
+	X("lat_accel", "m_s2", ay_mps2)                                                            \
+	X("long_accel", "m_s2", ax_mps2)                                                           \
+	X("sideslip", "deg", sideslip_rad)                                                         \
+	X("rack_pos", "mm", rack_pos_m)                                                            \
+	X("rack_force", "N", rack_force_n)                                                         \
+	X("kingpin_torque", "Nm", kingpin_torque_nm)                                               \
+	X("assist_torque", "Nm", assist_torque_nm)                                                 \
+	X("throttle", "1", throttle)                                                               \
+	X("brake", "1", brake)                                                                     \
+	X("pos_x", "m", pos_m[0])                                                                  \
+	X("pos_y", "m", pos_m[1])                                                                  \
+	X("pos_z", "m", pos_m[2])                                                                  \
+	X("heading", "rad", heading_rad)                                                           \
+	X("roll", "rad", roll_rad)                                                                 \
+	X("pitch", "rad", pitch_rad)                                                               \
+	X("road_wheel_angle_fl", "deg", road_wheel_angle_rad[0])                                   \
+	X("road_wheel_angle_fr", "deg", road_wheel_angle_rad[1])                                   \
+	X("road_wheel_angle_rl", "deg", road_wheel_angle_rad[2])                                   \
+	X("road_wheel_angle_rr", "deg", road_wheel_angle_rad[3])                                   \
+	X("wheel_spin_fl", "rad", wheel_spin_rad[0])                                               \
+	X("wheel_spin_fr", "rad", wheel_spin_rad[1])                                               \
+	X("wheel_spin_rl", "rad", wheel_spin_rad[2])                                               \
+	X("wheel_spin_rr", "rad", wheel_spin_rad[3])                                               \
+	X("susp_travel_fl", "m", susp_travel_m[0])                                                 \
+	X("susp_travel_fr", "m", susp_travel_m[1])                                                 \
+	X("susp_travel_rl", "m", susp_travel_m[2])                                                 \
+	X("susp_travel_rr", "m", susp_travel_m[3])                                                 \
+	X("tire_fx_fl", "N", tire_fx_n[0])                                                         \
+	X("tire_fx_fr", "N", tire_fx_n[1])                                                         \
+	X("tire_fx_rl", "N", tire_fx_n[2])                                                         \
+	X("tire_fx_rr", "N", tire_fx_n[3])                                                         \
+	X("tire_fy_fl", "N", tire_fy_n[0])                                                         \
+	X("tire_fy_fr", "N", tire_fy_n[1])                                                         \
+	X("tire_fy_rl", "N", tire_fy_n[2])                                                         \
+	X("tire_fy_rr", "N", tire_fy_n[3])                                                         \
+	X("tire_fz_fl", "N", tire_fz_n[0])                                                         \
+	X("tire_fz_fr", "N", tire_fz_n[1])                                                         \
+	X("tire_fz_rl", "N", tire_fz_n[2])                                                         \
+	X("tire_fz_rr", "N", tire_fz_n[3])                                                         \
+	X("tire_mz_fl", "Nm", tire_mz_nm[0])                                                       \
+	X("tire_mz_fr", "Nm", tire_mz_nm[1])                                                       \
+	X("tire_mz_rl", "Nm", tire_mz_nm[2])                                                       \
+	X("tire_mz_rr", "Nm", tire_mz_nm[3])
+
 typedef struct chan {
 	const char *quantity, *unit;
 	size_t off;
 } chan;
 
-#define S(x) offsetof(veh_state, x)
-static const chan chans[] = {
-        {"time", "s", S(t_s)},
-        {"steer_angle", "deg", S(steer_angle_rad)},
-        {"steer_rate", "deg_s", S(steer_rate_rad_s)},
-        {"steer_torque", "Nm", S(steer_torque_nm)},
-        {"speed", "kph", S(speed_mps)},
-        {"yaw_rate", "deg_s", S(yaw_rate_rad_s)},
-        {"lat_accel", "m_s2", S(ay_mps2)},
-        {"long_accel", "m_s2", S(ax_mps2)},
-        {"sideslip", "deg", S(sideslip_rad)},
-        {"rack_pos", "mm", S(rack_pos_m)},
-        {"rack_force", "N", S(rack_force_n)},
-        {"kingpin_torque", "Nm", S(kingpin_torque_nm)},
-        {"assist_torque", "Nm", S(assist_torque_nm)},
-        {"throttle", "1", S(throttle)},
-        {"brake", "1", S(brake)},
-        {"pos_x", "m", S(pos_m[0])},
-        {"pos_y", "m", S(pos_m[1])},
-        {"pos_z", "m", S(pos_m[2])},
-        {"heading", "rad", S(heading_rad)},
-        {"roll", "rad", S(roll_rad)},
-        {"pitch", "rad", S(pitch_rad)},
-        {"road_wheel_angle_fl", "deg", S(road_wheel_angle_rad[0])},
-        {"road_wheel_angle_fr", "deg", S(road_wheel_angle_rad[1])},
-        {"road_wheel_angle_rl", "deg", S(road_wheel_angle_rad[2])},
-        {"road_wheel_angle_rr", "deg", S(road_wheel_angle_rad[3])},
-        {"wheel_spin_fl", "rad", S(wheel_spin_rad[0])},
-        {"wheel_spin_fr", "rad", S(wheel_spin_rad[1])},
-        {"wheel_spin_rl", "rad", S(wheel_spin_rad[2])},
-        {"wheel_spin_rr", "rad", S(wheel_spin_rad[3])},
-        {"susp_travel_fl", "m", S(susp_travel_m[0])},
-        {"susp_travel_fr", "m", S(susp_travel_m[1])},
-        {"susp_travel_rl", "m", S(susp_travel_m[2])},
-        {"susp_travel_rr", "m", S(susp_travel_m[3])},
-        {"tire_fx_fl", "N", S(tire_fx_n[0])},
-        {"tire_fx_fr", "N", S(tire_fx_n[1])},
-        {"tire_fx_rl", "N", S(tire_fx_n[2])},
-        {"tire_fx_rr", "N", S(tire_fx_n[3])},
-        {"tire_fy_fl", "N", S(tire_fy_n[0])},
-        {"tire_fy_fr", "N", S(tire_fy_n[1])},
-        {"tire_fy_rl", "N", S(tire_fy_n[2])},
-        {"tire_fy_rr", "N", S(tire_fy_n[3])},
-        {"tire_fz_fl", "N", S(tire_fz_n[0])},
-        {"tire_fz_fr", "N", S(tire_fz_n[1])},
-        {"tire_fz_rl", "N", S(tire_fz_n[2])},
-        {"tire_fz_rr", "N", S(tire_fz_n[3])},
-        {"tire_mz_fl", "Nm", S(tire_mz_nm[0])},
-        {"tire_mz_fr", "Nm", S(tire_mz_nm[1])},
-        {"tire_mz_rl", "Nm", S(tire_mz_nm[2])},
-        {"tire_mz_rr", "Nm", S(tire_mz_nm[3])},
-};
-#undef S
+#define CHAN_ROW(q, u, f) {q, u, offsetof(veh_state, f)},
+static const chan chans[] = {VEH_CHANNELS(CHAN_ROW)};
+#undef CHAN_ROW
 enum { N_CHANS = (int)(sizeof chans / sizeof chans[0]) };
 
 int veh_trace_setup(const veh *v, tr_trace *t, core_err *e)
@@ -768,14 +744,26 @@ void veh_trace_scene_meta(const veh_def *d, tr_trace *t)
 
 int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 {
-	double row[N_CHANS];
-	for (int i = 0; i < N_CHANS; i++) {
-		row[i] = *(const double *)((const char *)&v->st + chans[i].off);
-		if (!isfinite(row[i]))
-			return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
-			                   chans[i].quantity);
-	}
-	if (tr_append(t, row) < 0)
+	CORE_ASSERT(t->n_channels == N_CHANS);
+	if (t->n_samples == t->cap && tr_reserve(t, t->cap ? 2 * t->cap : 1024) != CORE_OK)
 		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
+	/* stores straight into the columns; x * 0 is NaN for a NaN or an
+	 * infinity and 0 otherwise, so one test covers the row */
+	const veh_state *s = &v->st;
+	const size_t n = t->n_samples;
+	double bad = 0.0;
+	int k = 0;
+#define CHAN_STORE(q, u, f)                                                                        \
+	t->ch[k++].v[n] = s->f;                                                                    \
+	bad += s->f * 0.0;
+	VEH_CHANNELS(CHAN_STORE)
+#undef CHAN_STORE
+	if (!(bad == 0.0)) {
+		for (int i = 0; i < N_CHANS; i++)
+			if (!isfinite(t->ch[i].v[n]))
+				return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
+				                   chans[i].quantity);
+	}
+	t->n_samples = n + 1;
 	return CORE_OK;
 }
