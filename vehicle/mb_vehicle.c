@@ -58,6 +58,7 @@
 #include <math.h>
 
 #include "mb_vehicle.h"
+#include "tire.h" /* the atan kernel */
 
 static const char *const corner_name[4] = {"fl", "fr", "rl", "rr"};
 
@@ -1051,9 +1052,29 @@ void veh_mb_set_rack(veh_mb *mb, double rack_pos_m, double rack_vel_m_s)
 	rack_drive(mb, rack_pos_m, rack_vel_m_s, acc);
 }
 
-void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
+/* atan2 and asin from the tyres' atan kernel (tire_math.h: within 4 ulp of
+ * libm; the quotient's rounding adds at most 1 ulp of the argument, which
+ * atan's derivative <= 1 does not amplify): the read-back takes a dozen of
+ * them a step. */
+static double k_atan2(double y, double x)
 {
-	CORE_ASSERT(wheel >= 0 && wheel < 4);
+	if (x > 0.0)
+		return veh_tire_k_atan(y / x);
+	if (x < 0.0)
+		return y >= 0.0 ? veh_tire_k_atan(y / x) + CORE_PI : veh_tire_k_atan(y / x) - CORE_PI;
+	return atan2(y, x); /* on the axis, and NaN */
+}
+
+static double k_asin(double x)
+{
+	x = fmax(-1.0, fmin(1.0, x));
+	return k_atan2(x, sqrt((1.0 - x) * (1.0 + x)));
+}
+
+/* One wheel's read-back with the chassis state given (veh_mb_wheel_state
+ * and veh_mb_wheel_states). */
+static void wheel_state(const veh_mb *mb, int wheel, const eng_body_state *cs, veh_wheel_state *o)
+{
 	const eng_world *w = mb->w;
 	int ro = mb->rotor[wheel];
 	eng_rotor_centre(w, ro, o->centre_m);
@@ -1064,18 +1085,32 @@ void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
 	double n = norm3(o->heading);
 	for (int k = 0; k < 3; k++)
 		o->heading[k] /= n;
-	eng_body_state cs;
-	eng_body_get_state(w, mb->chassis, &cs);
 	double ac[3], rr[3], lc[3];
-	rot_t_mul(ac, cs.rot, o->spin_axis);
-	o->steer_rad = atan2(-ac[0], ac[1]);
+	rot_t_mul(ac, cs->rot, o->spin_axis);
+	o->steer_rad = k_atan2(-ac[0], ac[1]);
 	double out_sign = (wheel == VEH_FL || wheel == VEH_RL) ? 1.0 : -1.0;
-	o->camber_rad = asin(fmax(-1.0, fmin(1.0, -out_sign * o->spin_axis[2])));
+	o->camber_rad = k_asin(-out_sign * o->spin_axis[2]);
 	o->spin_rad_s = eng_rotor_spin_rad_s(w, ro);
 	o->spin_angle_rad = eng_rotor_angle_rad(w, ro);
-	sub3(rr, o->centre_m, cs.pos_m);
-	rot_t_mul(lc, cs.rot, rr);
+	sub3(rr, o->centre_m, cs->pos_m);
+	rot_t_mul(lc, cs->rot, rr);
 	o->susp_travel_m = lc[2] - mb->wc_chassis[wheel][2];
+}
+
+void veh_mb_wheel_states(const veh_mb *mb, veh_wheel_state out[4])
+{
+	eng_body_state cs;
+	eng_body_get_state(mb->w, mb->chassis, &cs);
+	for (int wl = 0; wl < 4; wl++)
+		wheel_state(mb, wl, &cs, &out[wl]);
+}
+
+void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
+{
+	CORE_ASSERT(wheel >= 0 && wheel < 4);
+	eng_body_state cs;
+	eng_body_get_state(mb->w, mb->chassis, &cs);
+	wheel_state(mb, wheel, &cs, o);
 }
 
 void veh_mb_apply_wheel_force(veh_mb *mb, int wheel, const double f_world[3],
@@ -1183,9 +1218,9 @@ void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *o)
 	rot_t_mul(o->vel_body_m_s, s.rot, s.vel_m_s);
 	rot_t_mul(o->omega_body_rad_s, s.rot, s.omega_rad_s);
 	/* ISO 8855 z-y-x: R = Rz(yaw) Ry(pitch) Rx(roll) */
-	o->yaw_rad = atan2(s.rot[1][0], s.rot[0][0]);
-	o->pitch_rad = asin(fmax(-1.0, fmin(1.0, -s.rot[2][0])));
-	o->roll_rad = atan2(s.rot[2][1], s.rot[2][2]);
+	o->yaw_rad = k_atan2(s.rot[1][0], s.rot[0][0]);
+	o->pitch_rad = k_asin(-s.rot[2][0]);
+	o->roll_rad = k_atan2(s.rot[2][1], s.rot[2][2]);
 	o->yaw_rate_rad_s = o->omega_body_rad_s[2];
 }
 

@@ -135,6 +135,8 @@ typedef struct veh_wheel_state {
 } veh_wheel_state;
 
 void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *out);
+/* All four wheels (VEH_FL..VEH_RR) at once: the chassis state read once. */
+void veh_mb_wheel_states(const veh_mb *mb, veh_wheel_state out[4]);
 /* Tyre force at the contact patch (dBodyAddForceAtPos on ODE), plus a moment. */
 void veh_mb_apply_wheel_force(veh_mb *mb, int wheel, const double f_world[3],
                               const double m_world[3], const double at_world[3]);

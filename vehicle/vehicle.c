@@ -366,7 +366,8 @@ static void read_state(veh *v)
 	s->vy_mps = cs.vel_body_m_s[1];
 	s->speed_mps = s->vx_mps;
 	s->yaw_rate_rad_s = cs.yaw_rate_rad_s;
-	s->sideslip_rad = fabs(s->vx_mps) > 0.5 ? atan2(s->vy_mps, fabs(s->vx_mps)) : 0.0;
+	/* atan2(vy, |vx|) with |vx| > 0.5: the tyres' atan kernel (within 4 ulp) */
+	s->sideslip_rad = fabs(s->vx_mps) > 0.5 ? veh_tire_k_atan(s->vy_mps / fabs(s->vx_mps)) : 0.0;
 	/* acceleration at the CG in vehicle axes, from the world velocity */
 	double aw[3];
 	for (int k = 0; k < 3; k++)
@@ -374,9 +375,9 @@ static void read_state(veh *v)
 	memcpy(v->prev_vel_w, cs.vel_m_s, sizeof v->prev_vel_w);
 	s->ax_mps2 = cs.rot[0][0] * aw[0] + cs.rot[1][0] * aw[1] + cs.rot[2][0] * aw[2];
 	s->ay_mps2 = cs.rot[0][1] * aw[0] + cs.rot[1][1] * aw[1] + cs.rot[2][1] * aw[2];
+	veh_mb_wheel_states(v->mb, v->ws);
 	for (int w = 0; w < 4; w++) {
-		veh_wheel_state *ws = &v->ws[w];
-		veh_mb_wheel_state(v->mb, w, ws);
+		const veh_wheel_state *ws = &v->ws[w];
 		s->road_wheel_angle_rad[w] = ws->steer_rad;
 		s->wheel_spin_rad[w] = ws->spin_angle_rad;
 		s->wheel_omega_rad_s[w] = ws->spin_rad_s;
@@ -559,8 +560,8 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 		v->rack_added_mass_kg = rack_mass_at(v, v->so.rack_pos_m);
 		v->steer.j[2] = v->steer_j3_base + v->rack_added_mass_kg * v->steer_j3_per_kg;
 		/* the tie-rod force less the inertia the steering's rack now carries */
-		si.rack_force_n =
-		        veh_mb_rack_force_n(v->mb) + v->rack_added_mass_kg * v->rack_accel;
+		si.rack_force_n = v->st.rack_force_n /* read back after the last step */ +
+		                  v->rack_added_mass_kg * v->rack_accel;
 	}
 	if (!v->angle_cmd_valid) {
 		v->prev_angle_cmd = in->steer_angle_rad;
