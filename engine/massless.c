@@ -125,6 +125,7 @@ struct eng_mls {
 	double sspin[ENG_MAX_ROTORS], sangle[ENG_MAX_ROTORS];
 	int body_node[ENG_MAX_BODIES];
 	int row_node[ENG_MAX_ROWS], row_local[ENG_MAX_ROWS];
+	int row_x[ENG_MAX_ROWS]; /* each row's multiplier in the solve vector */
 	mls_star star; /* the vehicle's topology, when it applies (mls_star.h) */
 };
 
@@ -527,6 +528,8 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 			CORE_ASSERT(gn->j_off[k] >= 0);
 		}
 	}
+	for (int r = 0; r < w->nrows; r++)
+		s->row_x[r] = s->node[s->row_node[r]].vec_off + s->row_local[r];
 	star_plan(w, s);
 	return 0;
 }
@@ -894,7 +897,7 @@ static void rhs_rows(eng_world *w, double *x, int what)
 		const eng_row *row = &w->row[r];
 		double v = what == 1 ? -row->phidot * ih - b2 * row->phi + row->acc
 		                     : (row->drive ? 0.0 : -row->phi);
-		x[s->node[s->row_node[r]].vec_off + s->row_local[r]] = v;
+		x[s->row_x[r]] = v;
 	}
 }
 
@@ -970,7 +973,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 		eng_joint *j = &w->joint[i];
 		for (int r = 0; r < j->nrows; r++) {
 			int row = j->row0 + r;
-			j->lambda[r] = x[s->node[s->row_node[row]].vec_off + s->row_local[row]];
+			j->lambda[r] = x[s->row_x[row]];
 		}
 	}
 	/* semi-implicit Euler */
@@ -1042,9 +1045,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 				eng_joint *j = &w->joint[i];
 				for (int r = 0; r < j->nrows; r++) {
 					int row = j->row0 + r;
-					j->lambda[r] += ih * ih *
-					                x[s->node[s->row_node[row]].vec_off +
-					                  s->row_local[row]];
+					j->lambda[r] += ih * ih * x[s->row_x[row]];
 				}
 			}
 		}
