@@ -74,6 +74,20 @@ static int fail_singular(const eng_world *w, const mls_star *st, int ch, const V
 	return 0;
 }
 
+/* t <- G^-1 t with G = L diag(d) L^T of the chunk (ng rows, lanes) */
+static inline __attribute__((always_inline)) void ldl_solve(const mls_star_chunk *c, V *t,
+                                                           const int ng)
+{
+	for (int r = 0; r < ng; r++)
+		for (int q = 0; q < r; q++)
+			t[r] -= c->l[r][q] * t[q];
+	for (int r = ng - 1; r >= 0; r--) {
+		t[r] *= c->id[r];
+		for (int q = r + 1; q < ng; q++)
+			t[r] -= c->l[q][r] * t[q];
+	}
+}
+
 /* One chunk: gather, M^-1, G, its factor, X = G^-1 J_h, and the chunk's
  * part of the hub's Schur complement (S, lower triangle, 21 entries). ng is
  * a constant where this is inlined. */
@@ -151,17 +165,11 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 	/* X = G^-1 J_h, column by column */
 	for (int k = 0; k < 6; k++) {
 		V t[MLS_STAR_ROWS];
-		for (int r = 0; r < ng; r++) {
+		for (int r = 0; r < ng; r++)
 			t[r] = c->jh[r][k];
-			for (int q = 0; q < r; q++)
-				t[r] -= c->l[r][q] * t[q];
-		}
-		for (int r = ng - 1; r >= 0; r--) {
-			t[r] *= c->id[r];
-			for (int q = r + 1; q < ng; q++)
-				t[r] -= c->l[q][r] * t[q];
+		ldl_solve(c, t, ng);
+		for (int r = 0; r < ng; r++)
 			c->x[r][k] = t[r];
-		}
 	}
 	/* S += J_h^T X (lower triangle) */
 	int n = 0;
@@ -198,15 +206,10 @@ static inline __attribute__((always_inline)) void chunk_down(mls_star *st, int c
 		for (int k = 1; k < 6; k++)
 			s += c->jl[r][k] * c->u[k];
 		t[r] = s - cr[r];
-		for (int q = 0; q < r; q++)
-			t[r] -= c->l[r][q] * t[q];
 	}
-	for (int r = ng - 1; r >= 0; r--) {
-		t[r] *= c->id[r];
-		for (int q = r + 1; q < ng; q++)
-			t[r] -= c->l[q][r] * t[q];
+	ldl_solve(c, t, ng);
+	for (int r = 0; r < ng; r++)
 		c->z[r] = t[r];
-	}
 	for (int k = 0; k < 6; k++)
 		for (int r = 0; r < ng; r++)
 			bh[k] -= c->jh[r][k] * c->z[r];

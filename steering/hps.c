@@ -60,19 +60,8 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	}
 
 	steer_wheel_step ws;
-	ws.kingpin_nm = 0.0;
-	double f_rack;
 	const int kingpin = f->feedback == STEER_FEEDBACK_KINGPIN;
-	if (kingpin) {
-		ws.delta_rad = s->delta_rad;
-		ws.rate_rad_s = s->delta_rate_rad_s;
-		ws.z_kp = s->fr_kp.z;
-		ws.valid = s->delta_valid;
-		steer_wheel_forces(s, y, &ws);
-		f_rack = ws.rack_force_n;
-	} else {
-		f_rack = in->rack_force_n;
-	}
+	const double f_rack = steer_road_feedback(s, in, y, &ws);
 
 	const double twist = sp - y * f->inv_gain;
 	const double tt = steer_torsion_bar_fast(d, on & STEER_ON_STOP, twist);

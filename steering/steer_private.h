@@ -384,6 +384,23 @@ typedef struct steer_wheel_step {
 } steer_wheel_step;
 void steer_wheel_forces(const steer_system *s, double rack_pos_m, steer_wheel_step *w);
 
+/* The road's push on the rack for one sub-step (eps.c, hps.c): with kingpin
+ * feedback from the tyre forces at the road wheels (ws filled, seed 002),
+ * else the rack force the vehicle gave (ws->kingpin_nm 0). */
+static inline double steer_road_feedback(const steer_system *s, const steer_input *in,
+                                         double rack_pos_m, steer_wheel_step *ws)
+{
+	ws->kingpin_nm = 0.0;
+	if (s->fast.feedback != STEER_FEEDBACK_KINGPIN)
+		return in->rack_force_n;
+	ws->delta_rad = s->delta_rad;
+	ws->rate_rad_s = s->delta_rate_rad_s;
+	ws->z_kp = s->fr_kp.z;
+	ws->valid = s->delta_valid;
+	steer_wheel_forces(s, rack_pos_m, ws);
+	return ws->rack_force_n;
+}
+
 /* eps_control.c: Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion; tas_nm from
  * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator.
  * The controller's state after the step goes to *st (committed by the caller). */

@@ -16,12 +16,5 @@
 
 double steer_torsion_bar_torque(const steer_def *def, int stop_on, double twist_rad)
 {
-	double t = def->torsion_bar.stiffness_nm_rad * twist_rad;
-	if (stop_on) {
-		double over = fabs(twist_rad) - def->torsion_bar.stop_twist_rad;
-		if (over > 0.0)
-			t += (twist_rad > 0.0 ? over : -over) *
-			     def->torsion_bar.stop_stiffness_nm_rad;
-	}
-	return t;
+	return steer_torsion_bar_fast(def, stop_on, twist_rad); /* steer_private.h */
 }

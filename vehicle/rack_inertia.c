@@ -307,6 +307,21 @@ static double energy2(const corner_pose *cp, int rigid, const double u[7])
 	return T;
 }
 
+/* Row l of the pose Jacobian: link l's unit direction e (inner to outer) and
+ * r x e about the upright's point p, r from p to the outer end. */
+static void link_row(const corner_pose *cp, int l, double row[6])
+{
+	double e[3], r[3], t[3];
+	sub3(e, cp->outer[l], cp->inner[l]);
+	double L = norm3(e);
+	sub3(r, cp->outer[l], cp->p);
+	cross3(t, r, e);
+	for (int k = 0; k < 3; k++) {
+		row[k] = e[k] / L;
+		row[3 + k] = t[k] / L;
+	}
+}
+
 /* Determinant of the pose Jacobian (five link rows and the wheel centre's
  * height) at the current pose: it passes through zero, and changes sign,
  * where the linkage goes over centre (the tie rod in line with the steering
@@ -314,17 +329,8 @@ static double energy2(const corner_pose *cp, int rigid, const double u[7])
 static double pose_det(const corner_pose *cp)
 {
 	double M[6][6];
-	for (int l = 0; l < 5; l++) {
-		double e[3], r[3], t[3];
-		sub3(e, cp->outer[l], cp->inner[l]);
-		double L = norm3(e);
-		sub3(r, cp->outer[l], cp->p);
-		cross3(t, r, e);
-		for (int k = 0; k < 3; k++) {
-			M[l][k] = e[k] / L;
-			M[l][3 + k] = t[k] / L;
-		}
-	}
+	for (int l = 0; l < 5; l++)
+		link_row(cp, l, M[l]);
 	for (int k = 0; k < 6; k++)
 		M[5][k] = k == 2 ? 1.0 : 0.0;
 	double det = 1.0;
@@ -359,17 +365,9 @@ static int corner_mass_at(const corner_pose *cp, int rigid, double *kg)
 	double M[6][7], up[7], un[7];
 	for (int pass = 0; pass < 2; pass++) {
 		for (int l = 0; l < 5; l++) {
-			double e[3], r[3], t[3];
-			sub3(e, cp->outer[l], cp->inner[l]);
-			double L = norm3(e);
-			sub3(r, cp->outer[l], cp->p);
-			cross3(t, r, e);
-			for (int k = 0; k < 3; k++) {
-				M[l][k] = e[k] / L;
-				M[l][3 + k] = t[k] / L;
-			}
-			/* d/dt of the link length: d . (v_out - v_in) = 0 */
-			M[l][6] = (l == 4 && pass == 0) ? dot3(e, cp->axis) / L : 0.0;
+			link_row(cp, l, M[l]);
+			/* d/dt of the link length: e . (v_out - v_in) = 0 (M[l][0..2] is e) */
+			M[l][6] = (l == 4 && pass == 0) ? dot3(M[l], cp->axis) : 0.0;
 		}
 		for (int k = 0; k < 6; k++)
 			M[5][k] = k == 2 ? 1.0 : 0.0;
