@@ -10,6 +10,7 @@ add_library(steerlab_tires STATIC
 	tir_file.c
 	tire_effects.c
 	road.c
+	lane_atan.c
 )
 target_include_directories(steerlab_tires PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(steerlab_tires PUBLIC steerlab_core ${M_LIB})

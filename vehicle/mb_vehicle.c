@@ -58,6 +58,7 @@
 #include <math.h>
 
 #include "mb_vehicle.h"
+#include "lane_atan.h"
 #include "tire.h" /* the atan kernel */
 
 static const char *const corner_name[4] = {"fl", "fr", "rl", "rr"};
@@ -1065,15 +1066,20 @@ static double k_atan2(double y, double x)
 	return atan2(y, x); /* on the axis, and NaN */
 }
 
-static double k_asin(double x)
+
+/* sin -> (sin, cos) for asin as atan2, clamped to [-1, 1] (a NaN stays NaN) */
+static void asin_args(double x, double *y, double *c)
 {
-	x = fmax(-1.0, fmin(1.0, x));
-	return k_atan2(x, sqrt((1.0 - x) * (1.0 + x)));
+	x = x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x);
+	*y = x;
+	*c = sqrt((1.0 - x) * (1.0 + x));
 }
 
-/* One wheel's read-back with the chassis state given (veh_mb_wheel_state
- * and veh_mb_wheel_states). */
-static void wheel_state(const veh_mb *mb, int wheel, const eng_body_state *cs, veh_wheel_state *o)
+/* One wheel's read-back with the chassis state given, but for its two angles,
+ * whose atan2 arguments it leaves in arg: steer (arg[0], arg[1]), camber
+ * (arg[2], arg[3]). */
+static void wheel_geometry(const veh_mb *mb, int wheel, const eng_body_state *cs,
+                           veh_wheel_state *o, double arg[4])
 {
 	const eng_world *w = mb->w;
 	int ro = mb->rotor[wheel];
@@ -1087,9 +1093,10 @@ static void wheel_state(const veh_mb *mb, int wheel, const eng_body_state *cs, v
 		o->heading[k] /= n;
 	double ac[3], rr[3], lc[3];
 	rot_t_mul(ac, cs->rot, o->spin_axis);
-	o->steer_rad = k_atan2(-ac[0], ac[1]);
+	arg[0] = -ac[0]; /* steer: atan2(-ac0, ac1) */
+	arg[1] = ac[1];
 	double out_sign = (wheel == VEH_FL || wheel == VEH_RL) ? 1.0 : -1.0;
-	o->camber_rad = k_asin(-out_sign * o->spin_axis[2]);
+	asin_args(-out_sign * o->spin_axis[2], &arg[2], &arg[3]); /* camber */
 	o->spin_rad_s = eng_rotor_spin_rad_s(w, ro);
 	o->spin_angle_rad = eng_rotor_angle_rad(w, ro);
 	sub3(rr, o->centre_m, cs->pos_m);
@@ -1097,12 +1104,32 @@ static void wheel_state(const veh_mb *mb, int wheel, const eng_body_state *cs, v
 	o->susp_travel_m = lc[2] - mb->wc_chassis[wheel][2];
 }
 
+/* The four wheels; their eight angles four at a time (lane_atan.c: the same
+ * bits as k_atan2 one by one). */
+static void wheels_read(const veh_mb *mb, const eng_body_state *cs, veh_wheel_state out[4])
+{
+	double sy[4], sx[4], cy[4], cx[4], st[4], cb[4];
+	for (int wl = 0; wl < 4; wl++) {
+		double arg[4];
+		wheel_geometry(mb, wl, cs, &out[wl], arg);
+		sy[wl] = arg[0];
+		sx[wl] = arg[1];
+		cy[wl] = arg[2];
+		cx[wl] = arg[3];
+	}
+	veh_k_atan2_4(sy, sx, st);
+	veh_k_atan2_4(cy, cx, cb);
+	for (int wl = 0; wl < 4; wl++) {
+		out[wl].steer_rad = st[wl];
+		out[wl].camber_rad = cb[wl];
+	}
+}
+
 void veh_mb_wheel_states(const veh_mb *mb, veh_wheel_state out[4])
 {
 	eng_body_state cs;
 	eng_body_get_state(mb->w, mb->chassis, &cs);
-	for (int wl = 0; wl < 4; wl++)
-		wheel_state(mb, wl, &cs, &out[wl]);
+	wheels_read(mb, &cs, out);
 }
 
 void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
@@ -1110,7 +1137,10 @@ void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
 	CORE_ASSERT(wheel >= 0 && wheel < 4);
 	eng_body_state cs;
 	eng_body_get_state(mb->w, mb->chassis, &cs);
-	wheel_state(mb, wheel, &cs, o);
+	double arg[4];
+	wheel_geometry(mb, wheel, &cs, o, arg);
+	o->steer_rad = k_atan2(arg[0], arg[1]);
+	o->camber_rad = k_atan2(arg[2], arg[3]);
 }
 
 void veh_mb_apply_wheel_force(veh_mb *mb, int wheel, const double f_world[3],
@@ -1133,28 +1163,28 @@ int veh_mb_step(veh_mb *mb, core_err *e)
 	return eng_world_step(mb->w, e);
 }
 
-static void rack_axis_world(const veh_mb *mb, double ax[3])
+/* seed 000 eq. 3: the tie rods' constraint forces on the rack, along the rack
+ * axis (chassis-fixed), with the chassis state given */
+static double rack_force(const veh_mb *mb, const eng_body_state *cs)
 {
-	eng_body_state cs;
-	eng_body_get_state(mb->w, mb->chassis, &cs);
-	rot_mul(ax, cs.rot, mb->rack_axis);
+	double ax[3], F = 0.0;
+	rot_mul(ax, cs->rot, mb->rack_axis);
+	for (int w = 0; w < 4; w++) {
+		if (!mb->def.corner[w].steered)
+			continue;
+		double f[3], m[3];
+		/* the force does not depend on the point the moment is taken about */
+		eng_joint_force(mb->w, mb->tie_joint[w], 0, cs->pos_m, f, m);
+		F += dot3(f, ax);
+	}
+	return F;
 }
 
 double veh_mb_rack_force_n(const veh_mb *mb)
 {
-	/* seed 000 eq. 3: the tie rods' constraint forces on the rack */
-	double ax[3], F = 0.0;
-	rack_axis_world(mb, ax);
-	for (int w = 0; w < 4; w++) {
-		if (!mb->def.corner[w].steered)
-			continue;
-		double f[3], m[3], at[3];
-		eng_body_local_to_world(mb->w, mb->rack >= 0 ? mb->rack : mb->chassis,
-		                        (const double[3]){0, 0, 0}, at);
-		eng_joint_force(mb->w, mb->tie_joint[w], 0, at, f, m);
-		F += dot3(f, ax);
-	}
-	return F;
+	eng_body_state cs;
+	eng_body_get_state(mb->w, mb->chassis, &cs);
+	return rack_force(mb, &cs);
 }
 
 double veh_mb_rack_inertia_kg(const veh_mb *mb)
@@ -1207,21 +1237,43 @@ double veh_mb_tie_rod_force_n(const veh_mb *mb, int wheel)
 	return dot3(f, d) / n;
 }
 
+static void chassis_read(const eng_body_state *s, veh_mb_chassis_state *o)
+{
+	memcpy(o->pos_m, s->pos_m, sizeof o->pos_m);
+	memcpy(o->rot, s->rot, sizeof o->rot);
+	memcpy(o->vel_m_s, s->vel_m_s, sizeof o->vel_m_s);
+	memcpy(o->omega_rad_s, s->omega_rad_s, sizeof o->omega_rad_s);
+	rot_t_mul(o->vel_body_m_s, s->rot, s->vel_m_s);
+	rot_t_mul(o->omega_body_rad_s, s->rot, s->omega_rad_s);
+	/* ISO 8855 z-y-x: R = Rz(yaw) Ry(pitch) Rx(roll); and the sideslip
+	 * atan2(vy, |vx|), four at a time */
+	const double vx = o->vel_body_m_s[0], vy = o->vel_body_m_s[1];
+	double y[4] = {s->rot[1][0], 0.0, s->rot[2][1], vy};
+	double x[4] = {s->rot[0][0], 0.0, s->rot[2][2], fabs(vx)}, a[4];
+	asin_args(-s->rot[2][0], &y[1], &x[1]);
+	veh_k_atan2_4(y, x, a);
+	o->yaw_rad = a[0];
+	o->pitch_rad = a[1];
+	o->roll_rad = a[2];
+	o->sideslip_rad = fabs(vx) > 0.5 ? a[3] : 0.0;
+	o->yaw_rate_rad_s = o->omega_body_rad_s[2];
+}
+
 void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *o)
 {
 	eng_body_state s;
 	eng_body_get_state(mb->w, mb->chassis, &s);
-	memcpy(o->pos_m, s.pos_m, sizeof o->pos_m);
-	memcpy(o->rot, s.rot, sizeof o->rot);
-	memcpy(o->vel_m_s, s.vel_m_s, sizeof o->vel_m_s);
-	memcpy(o->omega_rad_s, s.omega_rad_s, sizeof o->omega_rad_s);
-	rot_t_mul(o->vel_body_m_s, s.rot, s.vel_m_s);
-	rot_t_mul(o->omega_body_rad_s, s.rot, s.omega_rad_s);
-	/* ISO 8855 z-y-x: R = Rz(yaw) Ry(pitch) Rx(roll) */
-	o->yaw_rad = k_atan2(s.rot[1][0], s.rot[0][0]);
-	o->pitch_rad = k_asin(-s.rot[2][0]);
-	o->roll_rad = k_atan2(s.rot[2][1], s.rot[2][2]);
-	o->yaw_rate_rad_s = o->omega_body_rad_s[2];
+	chassis_read(&s, o);
+}
+
+void veh_mb_read_back(const veh_mb *mb, veh_mb_chassis_state *cs, veh_wheel_state ws[4],
+                      double *rack_force_n)
+{
+	eng_body_state s;
+	eng_body_get_state(mb->w, mb->chassis, &s);
+	chassis_read(&s, cs);
+	wheels_read(mb, &s, ws);
+	*rack_force_n = rack_force(mb, &s);
 }
 
 double veh_mb_susp_travel_m(const veh_mb *mb, int wheel)

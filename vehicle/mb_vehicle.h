@@ -176,9 +176,14 @@ typedef struct veh_mb_chassis_state {
 	double omega_body_rad_s[3];
 	double roll_rad, pitch_rad, yaw_rad; /* ISO 8855 z-y-x Euler angles */
 	double yaw_rate_rad_s;
+	double sideslip_rad; /* atan2(vy, |vx|) of vel_body_m_s; 0 below |vx| = 0.5 m/s */
 } veh_mb_chassis_state;
 
 void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *out);
+/* What the vehicle reads after every step, with one read of the chassis:
+ * veh_mb_chassis, veh_mb_wheel_states and veh_mb_rack_force_n. */
+void veh_mb_read_back(const veh_mb *mb, veh_mb_chassis_state *cs, veh_wheel_state ws[4],
+                      double *rack_force_n);
 /* Suspension travel from design, + bump (also in veh_wheel_state). */
 double veh_mb_susp_travel_m(const veh_mb *mb, int wheel);
 double veh_mb_spring_force_n(const veh_mb *mb, int wheel);

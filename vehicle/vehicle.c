@@ -307,7 +307,8 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 	v->info.system_size = mi.eng.dae_size;
 	read_state(v);
 	veh_mb_chassis_state cs;
-	veh_mb_chassis(v->mb, &cs);
+	double rack_force_n;
+	veh_mb_read_back(v->mb, &cs, v->ws, &rack_force_n);
 	memcpy(v->prev_vel_w, cs.vel_m_s, sizeof v->prev_vel_w);
 	v->st.ax_mps2 = v->st.ay_mps2 = 0.0;
 	*out = v;
@@ -356,7 +357,8 @@ static void read_state(veh *v)
 {
 	veh_state *s = &v->st;
 	veh_mb_chassis_state cs;
-	veh_mb_chassis(v->mb, &cs);
+	double rack_force_n;
+	veh_mb_read_back(v->mb, &cs, v->ws, &rack_force_n);
 	s->t_s = veh_mb_time_s(v->mb);
 	memcpy(s->pos_m, cs.pos_m, sizeof s->pos_m);
 	s->heading_rad = cs.yaw_rad;
@@ -367,7 +369,7 @@ static void read_state(veh *v)
 	s->speed_mps = s->vx_mps;
 	s->yaw_rate_rad_s = cs.yaw_rate_rad_s;
 	/* atan2(vy, |vx|) with |vx| > 0.5: the tyres' atan kernel (within 4 ulp) */
-	s->sideslip_rad = fabs(s->vx_mps) > 0.5 ? veh_tire_k_atan(s->vy_mps / fabs(s->vx_mps)) : 0.0;
+	s->sideslip_rad = cs.sideslip_rad;
 	/* acceleration at the CG in vehicle axes, from the world velocity */
 	double aw[3];
 	for (int k = 0; k < 3; k++)
@@ -375,7 +377,6 @@ static void read_state(veh *v)
 	memcpy(v->prev_vel_w, cs.vel_m_s, sizeof v->prev_vel_w);
 	s->ax_mps2 = cs.rot[0][0] * aw[0] + cs.rot[1][0] * aw[1] + cs.rot[2][0] * aw[2];
 	s->ay_mps2 = cs.rot[0][1] * aw[0] + cs.rot[1][1] * aw[1] + cs.rot[2][1] * aw[2];
-	veh_mb_wheel_states(v->mb, v->ws);
 	for (int w = 0; w < 4; w++) {
 		const veh_wheel_state *ws = &v->ws[w];
 		s->road_wheel_angle_rad[w] = ws->steer_rad;
@@ -389,7 +390,7 @@ static void read_state(veh *v)
 		s->slip_angle_rad[w] = v->to[w].slip_angle_rad;
 	}
 	s->rack_pos_m = veh_mb_rack_pos_m(v->mb);
-	s->rack_force_n = veh_mb_rack_force_n(v->mb);
+	s->rack_force_n = rack_force_n;
 	s->steer_angle_rad = v->so.sw_angle_rad;
 	s->steer_rate_rad_s = v->so.sw_rate_rad_s;
 	s->steer_torque_nm = v->so.sw_torque_nm;
