@@ -61,19 +61,26 @@ typedef long long tk_v4di __attribute__((vector_size(32)));
 #define T                tk_v4d
 #define M                tk_v4di
 #define TK_CMP(a, op, b) ((M)((a)op(b)))
-#define TK_SEL(m, a, b)  ((T)(((M)(a) & (m)) | ((M)(b) & ~(m))))
-#define TK_ANY(m)        (((m)[0] | (m)[1] | (m)[2] | (m)[3]) != 0)
-#define TK_ALL(m)        (((m)[0] & (m)[1] & (m)[2] & (m)[3]) != 0)
 /* a lane constant: a scalar broadcast, or a vector as it is (-0 + x = x, also for x = -0) */
 #define TK_SPLAT(x)      ((T){-0.0, -0.0, -0.0, -0.0} + (x))
-#define TK_ABS(x)        ((T)((M)(x)&0x7fffffffffffffffLL))
-#define TK_COPYSIGN(x, y)                                                                          \
-	((T)(((M)(x)&0x7fffffffffffffffLL) | ((M)(y) & (-0x7fffffffffffffffLL - 1))))
-#define TK_BITS(x)      ((M)(x))
-#define TK_FROM_BITS(b) ((T)(b))
+#define TK_BITS(x)       ((M)(x))
+#define TK_FROM_BITS(b)  ((T)(b))
+/* any / all lanes of a mask: the sign bits, as tk_movemask gives them */
+#define TK_ANY(m)        (TKF(tk_movemask)(m) != 0)
+#define TK_ALL(m)        (TKF(tk_movemask)(m) == 15)
 
 #if defined(__x86_64__) && (defined(__AVX__) || defined(TK_USE_AVX))
 #include <immintrin.h>
+/* The selects and sign operations as AVX instructions on doubles: a select
+ * is one blend (masks are all ones or all zeros per lane, so the sign bit
+ * blendv reads is the mask), and constants stay doubles (one broadcast)
+ * instead of integer immediates. The same bits as the generic forms below. */
+#define TK_SEL(m, a, b)                                                                            \
+	((T)_mm256_blendv_pd((__m256d)(T)(b), (__m256d)(T)(a), (__m256d)(M)(m)))
+#define TK_ABS(x) ((T)_mm256_andnot_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(x)))
+#define TK_COPYSIGN(x, y)                                                                          \
+	((T)_mm256_or_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(x)),                  \
+	                 _mm256_and_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(y))))
 static TK_INLINE T TKF(tk_sqrt)(T x)
 {
 	return (T)_mm256_sqrt_pd((__m256d)x);
@@ -84,6 +91,14 @@ static TK_INLINE int TKF(tk_movemask)(M m)
 {
 	return _mm256_movemask_pd((__m256d)m);
 }
+#else
+#define TK_SEL(m, a, b) ((T)(((M)(a) & (m)) | ((M)(b) & ~(m))))
+#define TK_ABS(x)       ((T)((M)(x)&0x7fffffffffffffffLL))
+#define TK_COPYSIGN(x, y)                                                                          \
+	((T)(((M)(x)&0x7fffffffffffffffLL) | ((M)(y) & (-0x7fffffffffffffffLL - 1))))
+#endif
+
+#if defined(__x86_64__) && (defined(__AVX__) || defined(TK_USE_AVX))
 #elif defined(__x86_64__)
 #include <emmintrin.h>
 typedef double tk_v2d __attribute__((vector_size(16)));
