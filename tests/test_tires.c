@@ -1558,6 +1558,169 @@ static int batch_equals_single_tyre(void)
 	return 0;
 }
 
+/* a deterministic uniform number in [lo, hi) (64-bit LCG, top 53 bits) */
+static double lcg_uniform(unsigned long long *s, double lo, double hi)
+{
+	*s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
+	return lo + (hi - lo) * (double)(*s >> 11) * 0x1p-53;
+}
+
+/* random kinematics of four wheels of radii r0[w]: in and out of contact,
+ * cambered, rolling forward and backward, on x in [-2, 10], y in [-2.5, 2.5] */
+static void random_wheels(unsigned long long *seed, const double r0[4], veh_tire_wheels4 *wl)
+{
+	for (int w = 0; w < 4; w++) {
+		wl->centre_m[0][w] = lcg_uniform(seed, -2.0, 10.0);
+		wl->centre_m[1][w] = lcg_uniform(seed, -2.5, 2.5);
+		wl->centre_m[2][w] = r0[w] + lcg_uniform(seed, -0.03, 0.02);
+		double vx = lcg_uniform(seed, -5.0, 40.0);
+		wl->centre_vel_m_s[0][w] = vx;
+		wl->centre_vel_m_s[1][w] = lcg_uniform(seed, -3.0, 3.0);
+		wl->centre_vel_m_s[2][w] = lcg_uniform(seed, -0.3, 0.3);
+		double a[3] = {lcg_uniform(seed, -0.2, 0.2), 1.0, lcg_uniform(seed, -0.1, 0.1)};
+		double n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+		for (int k = 0; k < 3; k++)
+			wl->spin_axis[k][w] = a[k] / n;
+		wl->spin_rad_s[w] = vx / r0[w] * lcg_uniform(seed, 0.8, 1.2);
+	}
+	wl->dt_s = 1e-3;
+}
+
+static double dot3_t(const double a[3], const double b[3])
+{
+	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* wheel w of wl through the scalar chain the vehicle step ran before
+ * veh_tire_forces4_road: returns veh_tire_forces' result; the force,
+ * moment and contact point in f, m, p; the road's surface in *surface */
+static int road_chain_scalar(const veh_tire_def *def, const veh_road *road,
+                             const veh_tire_wheels4 *wl, int w, veh_tire_state *st,
+                             veh_tire_output *o, double f[3], double m[3], double p[3],
+                             int *surface)
+{
+	const double c[3] = {wl->centre_m[0][w], wl->centre_m[1][w], wl->centre_m[2][w]};
+	const double v[3] = {wl->centre_vel_m_s[0][w], wl->centre_vel_m_s[1][w],
+	                     wl->centre_vel_m_s[2][w]};
+	const double a[3] = {wl->spin_axis[0][w], wl->spin_axis[1][w], wl->spin_axis[2][w]};
+	veh_road_point rp;
+	veh_road_query(road, c[0], c[1], &rp);
+	*surface = rp.surface;
+	veh_tire_contact tc;
+	veh_tire_contact_compute(&rp, c[0], c[1], c, a, def->unloaded_radius_m, &tc);
+	veh_tire_input ti;
+	memset(&ti, 0, sizeof ti);
+	ti.vx_m_s = dot3_t(v, tc.x_dir);
+	ti.vy_m_s = dot3_t(v, tc.y_dir);
+	ti.omega_rad_s = wl->spin_rad_s[w];
+	ti.use_penetration = 1;
+	ti.penetration_m = tc.penetration_m;
+	ti.penetration_rate_m_s = -dot3_t(v, tc.normal);
+	ti.camber_rad = tc.camber_rad;
+	ti.mu_scale = tc.mu;
+	ti.dt_s = wl->dt_s;
+	int rc = veh_tire_forces(def, st, &ti, o);
+	veh_tire_output_world(&tc, o, f, m);
+	memcpy(p, tc.point, sizeof tc.point);
+	return rc;
+}
+
+static int world_equal(const veh_tire_world4 *wo, int w, const double f[3], const double m[3],
+                       const double p[3])
+{
+	for (int k = 0; k < 3; k++)
+		if (!same_bits(f[k], wo->f_n[w][k]) || !same_bits(m[k], wo->m_nm[w][k]) ||
+		    !same_bits(p[k], wo->point_m[w][k]))
+			return 0;
+	return 1;
+}
+
+/* veh_tire_forces4_road (AVX2 and portable) gives each wheel what the
+ * scalar chain gives it, bit for bit: veh_road_query at the centre,
+ * veh_tire_contact_compute, the input the vehicle forms (velocity along the
+ * contact x and y, penetration and its rate, camber, mu), veh_tire_forces
+ * and veh_tire_output_world. Random wheel states on the flat road and on
+ * one with edges, ramps, shoulders and patches under the wheels, four tyre
+ * variants at once, four steps with the relaxation states carried; then
+ * one non-finite wheel. */
+static int road_batch_equals_scalar_chain(void)
+{
+	veh_tire_def defs[4] = {tire_grid_def(0), tire_grid_def(1), tire_grid_def(2),
+	                        tire_grid_def(4)};
+	veh_road_def roads[2] = {veh_road_default_def(), veh_road_default_def()};
+	veh_road_def *r = &roads[1];
+	r->right_edge.enabled = r->left_edge.enabled = 1;
+	r->right_edge.y_m = -1.0;
+	r->right_edge.drop_m = 0.06;
+	r->right_edge.ramp_width_m = 0.4;
+	r->left_edge.y_m = 1.2;
+	r->left_edge.drop_m = 0.03;
+	r->left_edge.ramp_width_m = 0.2;
+	r->left_edge.shoulder_mu = 0.7;
+	r->n_patches = 2;
+	r->patches[0] = (veh_road_patch){0.0, 5.0, -3.0, 3.0, 0.4};
+	r->patches[1] = (veh_road_patch){3.0, 8.0, -0.5, 0.5, 0.8};
+	ENSURE(veh_road_is_flat(&roads[0]) && !veh_road_is_flat(&roads[1]));
+	unsigned long long seed = 12345;
+	int compared = 0, in_contact = 0, on_edge = 0;
+	for (int run = 0; run < 200; run++) {
+		int path = run & 1, ri = (run >> 1) & 1;
+		const veh_tire_def *lane_def[4];
+		double r0[4];
+		veh_tire_state st1[4], st4[4];
+		for (int w = 0; w < 4; w++) {
+			lane_def[w] = &defs[(w + run / 4) % 4];
+			r0[w] = lane_def[w]->unloaded_radius_m;
+			st1[w].lat_deflection_m = lcg_uniform(&seed, -0.01, 0.01);
+			st1[w].long_deflection_m = lcg_uniform(&seed, -0.005, 0.005);
+			st4[w] = st1[w];
+		}
+		veh_tire_pack4 pk;
+		veh_tire_pack4_init(&pk, lane_def);
+		for (int step = 0; step < 4; step++) {
+			veh_tire_wheels4 wl;
+			random_wheels(&seed, r0, &wl);
+			if (run == 199 && step == 3)
+				wl.centre_vel_m_s[1][2] = NAN; /* one bad wheel */
+			veh_tire_output o1[4], o4[4];
+			double f[4][3], m[4][3], p[4][3];
+			int rc1 = 0, mask = -1;
+			for (int w = 0; w < 4; w++) {
+				int surface;
+				if (road_chain_scalar(lane_def[w], &roads[ri], &wl, w, &st1[w],
+				                      &o1[w], f[w], m[w], p[w], &surface))
+					rc1 |= 1 << w;
+				in_contact += o1[w].fz_n > 0.0;
+				on_edge += surface != VEH_SURFACE_PAVED;
+			}
+			veh_tire_world4 wo;
+			int rc4 = path ? veh_tire_forces4_road_portable(&pk, &roads[ri], &wl, st4,
+			                                                o4, &wo, &mask)
+			               : veh_tire_forces4_road(&pk, &roads[ri], &wl, st4, o4, &wo,
+			                                       &mask);
+			ENSURE(mask == rc1 && (rc4 != CORE_OK) == (rc1 != 0));
+			ENSURE(run < 199 || step < 3 || rc1 == 1 << 2);
+			for (int w = 0; w < 4; w++) {
+				if (!outputs_equal(&o1[w], &o4[w]) ||
+				    !same_bits(st1[w].lat_deflection_m, st4[w].lat_deflection_m) ||
+				    !same_bits(st1[w].long_deflection_m,
+				               st4[w].long_deflection_m) ||
+				    (!(rc1 >> w & 1) && !world_equal(&wo, w, f[w], m[w], p[w]))) {
+					printf("run %d step %d wheel %d: fy %.17g vs %.17g\n", run,
+					       step, w, o1[w].fy_n, o4[w].fy_n);
+					ENSURE(0);
+				}
+				compared++;
+			}
+		}
+	}
+	ENSURE(compared == 200 * 4 * 4);
+	/* the draw covers contact and its loss, and the edges and patches */
+	ENSURE(in_contact > compared / 5 && in_contact < compared * 9 / 10);
+	ENSURE(on_edge > compared / 8);
+	return 0;
+}
+
 static const test_case cases[] = {
         {"linear_force_is_k_alpha_with_iso_sign", linear_force_is_k_alpha_with_iso_sign},
         {"linear_saturation_limits_force", linear_saturation_limits_force},
@@ -1597,6 +1760,7 @@ static const test_case cases[] = {
         {"forces_match_reference_grid", forces_match_reference_grid},
         {"math_kernels_match_libm", math_kernels_match_libm},
         {"batch_equals_single_tyre", batch_equals_single_tyre},
+        {"road_batch_equals_scalar_chain", road_batch_equals_scalar_chain},
 };
 
 TEST_MAIN(cases)

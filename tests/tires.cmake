@@ -39,6 +39,7 @@ steerlab_add_test_program(test_tires
 		forces_match_reference_grid
 		math_kernels_match_libm
 		batch_equals_single_tyre
+		road_batch_equals_scalar_chain
 )
 # count the allocations of the steerlab code (step_allocates_nothing)
 target_link_options(test_tires PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)

@@ -95,4 +95,11 @@ int veh_road_def_from_params(struct core_params *p, const char *group, veh_road_
 
 void veh_road_query(const veh_road *road, double x_m, double y_m, veh_road_point *out);
 
+/* Flat everywhere (no edge, no patch): every query gives height 0, normal
+ * (0, 0, 1) and mu = road->mu. */
+static inline int veh_road_is_flat(const veh_road *road)
+{
+	return !road->right_edge.enabled && !road->left_edge.enabled && road->n_patches == 0;
+}
+
 #endif

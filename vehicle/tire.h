@@ -203,6 +203,39 @@ int veh_tire_forces4(const veh_tire_pack4 *p, veh_tire_state st[4], const veh_ti
 int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
                               const veh_tire_input in[4], veh_tire_output out[4], int *bad_mask);
 
+/* Four wheels on the road in one pass (veh_tire_forces4_road): per wheel
+ * the road query at the centre's (x, y) (veh_road_query), the contact frame
+ * (veh_tire_contact_compute), the tyre input the vehicle forms from it (vx,
+ * vy of the centre velocity along the contact frame's x and y, the load from
+ * the penetration and its rate -v.n, camber, road mu), the step
+ * (veh_tire_forces) and the force and moment in world axes
+ * (veh_tire_output_world), each wheel's numbers those functions' bit for
+ * bit, the wheels as the lanes of a vector. The wheels' kinematics come as
+ * columns: [component][wheel]. */
+typedef struct veh_tire_wheels4 {
+	double centre_m[3][4];       /* wheel centres, world */
+	double centre_vel_m_s[3][4]; /* their velocities */
+	double spin_axis[3][4];      /* unit, world, to the wheel's left */
+	double spin_rad_s[4];        /* spin about the axle, + rolling forward */
+	double dt_s;                 /* the step */
+} veh_tire_wheels4;
+
+typedef struct veh_tire_world4 {
+	double f_n[4][3];     /* force at the contact point, world */
+	double m_nm[4][3];    /* moment about the road normal, world */
+	double point_m[4][3]; /* contact point: foot of the normal from the centre */
+} veh_tire_world4;
+
+/* Returns CORE_OK, or CORE_ENUM as veh_tire_forces4 (*bad_mask likewise).
+ * The road is read only; the tyres' radii are the pack's. */
+int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const veh_tire_wheels4 *wl,
+                          veh_tire_state st[4], veh_tire_output out[4], veh_tire_world4 *wo,
+                          int *bad_mask);
+/* The same without the AVX2 clone, for tests. */
+int veh_tire_forces4_road_portable(const veh_tire_pack4 *p, const veh_road *road,
+                                   const veh_tire_wheels4 *wl, veh_tire_state st[4],
+                                   veh_tire_output out[4], veh_tire_world4 *wo, int *bad_mask);
+
 /* Pure-slip curves of the MF (no relaxation, no combined slip), in ISO signs:
  * Fy(alpha) < 0 for alpha > 0. For tests and plots. */
 double veh_tire_mf_fy(const veh_tire_def *def, double alpha_rad, double fz_n, double gamma_rad,

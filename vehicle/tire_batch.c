@@ -103,26 +103,71 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
 		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
 		M bad = TKF(tire_step)(def, &lat, &lon, &ti, &to);                                 \
-		int mask = 0;                                                                      \
-		for (int w = 0; w < 4; w++) {                                                      \
-			st[w].lat_deflection_m = lat[w];                                           \
-			st[w].long_deflection_m = lon[w];                                          \
-			veh_tire_output *o = &out[w];                                              \
-			o->fx_n = to.fx[w];                                                        \
-			o->fy_n = to.fy[w];                                                        \
-			o->fz_n = to.fz[w];                                                        \
-			o->mz_nm = to.mz[w];                                                       \
-			o->slip_angle_rad = to.alpha[w];                                           \
-			o->slip_ratio = to.kappa[w];                                               \
-			o->slip_angle_eff_rad = to.alpha_eff[w];                                   \
-			o->slip_ratio_eff = to.kappa_eff[w];                                       \
-			o->pneumatic_trail_m = to.trail[w];                                        \
-			o->residual_torque_nm = to.mzr[w];                                         \
-			o->effective_radius_m = to.re[w];                                          \
-			if (bad[w])                                                                \
-				mask |= 1 << w;                                                    \
+		TIRE_BATCH_SCATTER                                                                 \
+		return TKF(tk_movemask)(bad);                                                      \
+	}
+
+/* the lanes' states and outputs into the four tyres' structs */
+#define TIRE_BATCH_SCATTER                                                                         \
+	for (int w = 0; w < 4; w++) {                                                              \
+		st[w].lat_deflection_m = lat[w];                                                   \
+		st[w].long_deflection_m = lon[w];                                                  \
+		veh_tire_output *o = &out[w];                                                      \
+		o->fx_n = to.fx[w];                                                                \
+		o->fy_n = to.fy[w];                                                                \
+		o->fz_n = to.fz[w];                                                                \
+		o->mz_nm = to.mz[w];                                                               \
+		o->slip_angle_rad = to.alpha[w];                                                   \
+		o->slip_ratio = to.kappa[w];                                                       \
+		o->slip_angle_eff_rad = to.alpha_eff[w];                                           \
+		o->slip_ratio_eff = to.kappa_eff[w];                                               \
+		o->pneumatic_trail_m = to.trail[w];                                                \
+		o->residual_torque_nm = to.mzr[w];                                                 \
+		o->effective_radius_m = to.re[w];                                                  \
+	}
+
+/* four wheels on the road: the road under each (flat: no query), the lanes'
+ * step, the states, outputs and world forces back */
+#define TIRE_ROAD_BODY                                                                             \
+	{                                                                                          \
+		TKF(tire_wheel) tw;                                                                \
+		for (int i = 0; i < 3; i++) {                                                      \
+			tw.c[i] = TKF(tk_load)(wl->centre_m[i]);                                   \
+			tw.v[i] = TKF(tk_load)(wl->centre_vel_m_s[i]);                             \
+			tw.a[i] = TKF(tk_load)(wl->spin_axis[i]);                                  \
 		}                                                                                  \
-		return mask;                                                                       \
+		tw.omega = TKF(tk_load)(wl->spin_rad_s);                                           \
+		tw.dt = TK_SPLAT(wl->dt_s);                                                        \
+		if (veh_road_is_flat(road)) {                                                      \
+			tw.h_road = TK_SPLAT(0.0);                                                 \
+			tw.n[0] = tw.n[1] = TK_SPLAT(0.0);                                         \
+			tw.n[2] = TK_SPLAT(1.0);                                                   \
+			tw.mu = TK_SPLAT(road->mu);                                                \
+		} else {                                                                           \
+			for (int w = 0; w < 4; w++) {                                              \
+				veh_road_point rp;                                                 \
+				veh_road_query(road, wl->centre_m[0][w], wl->centre_m[1][w], &rp); \
+				tw.h_road[w] = rp.height_m;                                        \
+				for (int i = 0; i < 3; i++)                                        \
+					tw.n[i][w] = rp.normal[i];                                 \
+				tw.mu[w] = rp.mu;                                                  \
+			}                                                                          \
+		}                                                                                  \
+		TKF(tire_out) to;                                                                  \
+		T lat = {st[0].lat_deflection_m, st[1].lat_deflection_m, st[2].lat_deflection_m,   \
+		         st[3].lat_deflection_m};                                                  \
+		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
+		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
+		T f[3], m[3], pt[3];                                                               \
+		M bad = TKF(tire_road_step)(def, &lat, &lon, &tw, &to, f, m, pt);                  \
+		TIRE_BATCH_SCATTER                                                                 \
+		for (int w = 0; w < 4; w++)                                                        \
+			for (int i = 0; i < 3; i++) {                                              \
+				wo->f_n[w][i] = f[i][w];                                           \
+				wo->m_nm[w][i] = m[i][w];                                          \
+				wo->point_m[w][i] = pt[i][w];                                      \
+			}                                                                          \
+		return TKF(tk_movemask)(bad);                                                      \
 	}
 
 #define TK_LANES  4
@@ -133,6 +178,10 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 
 static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_tire_input *in,
                      veh_tire_output *out) TIRE_BATCH_BODY
+
+        static int road4_v(const veh_tire_pack4 *def, const veh_road *road,
+                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
 
@@ -148,6 +197,10 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
 
         static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st,
                              const veh_tire_input *in, veh_tire_output *out) TIRE_BATCH_BODY
+
+        static int road4_a(const veh_tire_pack4 *def, const veh_road *road,
+                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
 #pragma GCC pop_options
@@ -175,4 +228,22 @@ int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
                               const veh_tire_input in[4], veh_tire_output out[4], int *bad_mask)
 {
 	return finish(forces4_v(p, st, in, out), bad_mask);
+}
+
+int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const veh_tire_wheels4 *wl,
+                          veh_tire_state st[4], veh_tire_output out[4], veh_tire_world4 *wo,
+                          int *bad_mask)
+{
+#ifdef TIRE_HAVE_AVX2
+	if (__builtin_cpu_supports("avx2"))
+		return finish(road4_a(p, road, wl, st, out, wo), bad_mask);
+#endif
+	return finish(road4_v(p, road, wl, st, out, wo), bad_mask);
+}
+
+int veh_tire_forces4_road_portable(const veh_tire_pack4 *p, const veh_road *road,
+                                   const veh_tire_wheels4 *wl, veh_tire_state st[4],
+                                   veh_tire_output out[4], veh_tire_world4 *wo, int *bad_mask)
+{
+	return finish(road4_v(p, road, wl, st, out, wo), bad_mask);
 }

@@ -75,9 +75,8 @@ typedef long long tk_v4di __attribute__((vector_size(32)));
  * is one blend (masks are all ones or all zeros per lane, so the sign bit
  * blendv reads is the mask), and constants stay doubles (one broadcast)
  * instead of integer immediates. The same bits as the generic forms below. */
-#define TK_SEL(m, a, b)                                                                            \
-	((T)_mm256_blendv_pd((__m256d)(T)(b), (__m256d)(T)(a), (__m256d)(M)(m)))
-#define TK_ABS(x) ((T)_mm256_andnot_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(x)))
+#define TK_SEL(m, a, b) ((T)_mm256_blendv_pd((__m256d)(T)(b), (__m256d)(T)(a), (__m256d)(M)(m)))
+#define TK_ABS(x)       ((T)_mm256_andnot_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(x)))
 #define TK_COPYSIGN(x, y)                                                                          \
 	((T)_mm256_or_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(x)),                  \
 	                 _mm256_and_pd(_mm256_set1_pd(-0.0), (__m256d)(T)(y))))

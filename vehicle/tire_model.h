@@ -599,3 +599,72 @@ finish:
 	}
 	return bad;
 }
+
+/* ---- a wheel on the road, in the lanes (veh_tire_forces4_road) ----
+ *
+ * The contact frame of veh_tire_contact_compute (tire_linear.c), the tyre
+ * input the vehicle forms from it, the step, and the force and moment in
+ * world axes of veh_tire_output_world: the same operations in the same
+ * order as those scalar functions, so each lane has their bits. */
+
+typedef struct TKF(tire_wheel) {
+	T c[3], v[3], a[3]; /* wheel centre, its velocity, the spin axis (world, unit) */
+	T omega;            /* spin rate */
+	T h_road, n[3], mu; /* road height, normal and friction at (c[0], c[1]) */
+	T dt;
+} TKF(tire_wheel);
+
+static TK_INLINE T TKF(tk_dot3)(const T a[3], const T b[3])
+{
+	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static TK_INLINE void TKF(tk_cross3)(const T a[3], const T b[3], T o[3])
+{
+	o[0] = a[1] * b[2] - a[2] * b[1];
+	o[1] = a[2] * b[0] - a[0] * b[2];
+	o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Returns the mask of the lanes with non-finite input or result, as tire_step. */
+static TK_INLINE M TKF(tire_road_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_wheel) * w,
+                                       TKF(tire_out) * out, T f[3], T m[3], T point[3])
+{
+	const T *n = w->n, *a = w->a, *c = w->c;
+	/* heading: axle x normal (a points left, n up -> x forward), unit */
+	T x[3], y[3];
+	TKF(tk_cross3)(a, n, x);
+	T len = TK_SQRT(TKF(tk_dot3)(x, x));
+	M pos = TK_GT(len, 0.0);
+	for (int i = 0; i < 3; i++)
+		x[i] = TK_SEL(pos, x[i] / len, x[i]);
+	TKF(tk_cross3)(n, x, y);
+	/* distance of the centre above the road plane through (c0, c1, height) */
+	T d[3] = {c[0] - c[0], c[1] - c[1], c[2] - w->h_road};
+	T h = TKF(tk_dot3)(d, n);
+	T an = TKF(tk_dot3)(a, n);
+	an = TK_SEL(TK_GT(an, 1.0), TK_SPLAT(1.0), an);
+	an = TK_SEL(TK_LT(an, -1.0), TK_SPLAT(-1.0), an);
+	/* lowest point of the disc r0 cos(camber) below the centre's plane height;
+	 * camber asin(an) = atan(an / cos(camber)) */
+	T cg = TK_SQRT(1.0 - an * an);
+	TKF(tire_in) ti;
+	ti.vx = TKF(tk_dot3)(w->v, x);
+	ti.vy = TKF(tk_dot3)(w->v, y);
+	ti.omega = w->omega;
+	ti.fz = TK_SPLAT(0.0);
+	ti.use_pen = TK_EQ(ti.fz, ti.fz);
+	ti.pen = PD(unloaded_radius_m) * cg - h;
+	ti.pen_rate = -TKF(tk_dot3)(w->v, n);
+	ti.camber = TKF(tk_atan)(an / cg);
+	ti.mu = w->mu;
+	ti.dt = w->dt;
+	for (int i = 0; i < 3; i++)
+		point[i] = c[i] - h * n[i];
+	M bad = TKF(tire_step)(def, lat, lon, &ti, out);
+	for (int i = 0; i < 3; i++) {
+		f[i] = out->fx * x[i] + out->fy * y[i] + out->fz * n[i];
+		m[i] = out->mz * n[i];
+	}
+	return bad;
+}

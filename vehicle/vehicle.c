@@ -347,11 +347,6 @@ double veh_resist_force_n(const veh *v)
 
 /* ---- the step ---- */
 
-static double dot3(const double a[3], const double b[3])
-{
-	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
 static void read_state(veh *v)
 {
 	veh_state *s = &v->st;
@@ -497,43 +492,37 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	const double dt = d->dt_s;
 	if (!isfinite(in->steer_angle_rad) || !isfinite(in->steer_torque_nm))
 		return fail(v, e, CORE_EINVAL, "steering input is not finite");
-	/* 1-3: tyres on the road, forces at the contact patch; the four tyres
-	 * in one pass (veh_tire_forces4: each tyre's veh_tire_forces, bit for bit) */
+	/* 1-3: tyres on the road, forces at the contact patch; the four wheels
+	 * in one pass (veh_tire_forces4_road: each wheel's veh_road_query,
+	 * veh_tire_contact_compute, veh_tire_forces and veh_tire_output_world,
+	 * bit for bit) */
 	double drag = 0.5 * d->air_density_kg_m3 * d->drag_area_m2 * v->st.speed_mps *
 	              fabs(v->st.speed_mps);
-	veh_tire_contact tc[4];
-	veh_tire_input ti[4];
+	veh_tire_wheels4 wl;
 	for (int w = 0; w < 4; w++) {
 		const veh_wheel_state *ws = &v->ws[w]; /* the state read after the last step */
-		veh_road_point rp;
-		veh_road_query(&d->road, ws->centre_m[0], ws->centre_m[1], &rp);
-		veh_tire_contact *c = &tc[w];
-		veh_tire_contact_compute(&rp, ws->centre_m[0], ws->centre_m[1], ws->centre_m,
-		                         ws->spin_axis, v->tire[w]->unloaded_radius_m, c);
-		veh_tire_input *t = &ti[w];
-		memset(t, 0, sizeof *t);
-		t->vx_m_s = dot3(ws->centre_vel_m_s, c->x_dir);
-		t->vy_m_s = dot3(ws->centre_vel_m_s, c->y_dir);
-		t->omega_rad_s = ws->spin_rad_s;
-		t->use_penetration = 1;
-		t->penetration_m = c->penetration_m;
-		t->penetration_rate_m_s = -dot3(ws->centre_vel_m_s, c->normal);
-		t->camber_rad = c->camber_rad;
-		t->mu_scale = c->mu;
-		t->dt_s = dt;
+		for (int k = 0; k < 3; k++) {
+			wl.centre_m[k][w] = ws->centre_m[k];
+			wl.centre_vel_m_s[k][w] = ws->centre_vel_m_s[k];
+			wl.spin_axis[k][w] = ws->spin_axis[k];
+		}
+		wl.spin_rad_s[w] = ws->spin_rad_s;
 	}
+	wl.dt_s = dt;
+	veh_tire_world4 wo;
 	int bad_tyres = 0;
-	if (veh_tire_forces4(&v->tire_pack, v->ts, ti, v->to, &bad_tyres) != CORE_OK)
+	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &wl, v->ts, v->to, &wo, &bad_tyres) !=
+	    CORE_OK)
 		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
 		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
+	const double drag_share = 0.25 * drag;
 	for (int w = 0; w < 4; w++) {
 		const veh_wheel_state *ws = &v->ws[w];
-		double f[3], m[3];
-		veh_tire_output_world(&tc[w], &v->to[w], f, m);
+		double *f = wo.f_n[w];
 		/* aero drag shared over the four wheel centres, along -heading */
 		for (int k = 0; k < 3; k++)
-			f[k] -= 0.25 * drag * ws->heading[k];
-		veh_mb_apply_wheel_force(v->mb, w, f, m, tc[w].point);
+			f[k] -= drag_share * ws->heading[k];
+		veh_mb_apply_wheel_force(v->mb, w, f, wo.m_nm[w], wo.point_m[w]);
 		/* drive / brake plus rolling resistance at the wheel */
 		double rr = d->rolling_coefficient * v->to[w].fz_n * v->tire[w]->unloaded_radius_m *
 		            smooth_sign(ws->spin_rad_s, 1.0);
