@@ -23,8 +23,11 @@
 struct core_params {
 	config_t cfg;
 	char path[512];
-	char **asked;
+	char **asked; /* in the order first asked (the unused check names the first) */
 	int n_asked, cap_asked;
+	int *slot; /* open addressing over asked: index or -1; cap_slot a power of 2 */
+	unsigned *slot_hash;
+	int cap_slot;
 };
 
 /* ---- messages ---------------------------------------------------------- */
@@ -177,29 +180,83 @@ static int differ_in_unit(const char *a, const char *b)
 	return qa == qb && !strncmp(la, lb, qa);
 }
 
+/* FNV-1a: every getter and the unused check look a key up among those asked
+ * (a linear strcmp scan over some 200 keys cost 0.3 M instructions a start). */
+static unsigned key_hash(const char *key)
+{
+	unsigned h = 2166136261u;
+	for (const unsigned char *c = (const unsigned char *)key; *c; c++)
+		h = (h ^ *c) * 16777619u;
+	return h;
+}
+
+/* The slot of key: where it is, or the empty one where it goes. */
+static int find_slot(const core_params *p, const char *key, unsigned h)
+{
+	unsigned mask = (unsigned)p->cap_slot - 1u;
+	for (unsigned i = h & mask;; i = (i + 1u) & mask) {
+		int k = p->slot[i];
+		if (k < 0 || (p->slot_hash[i] == h && !strcmp(p->asked[k], key)))
+			return (int)i;
+	}
+}
+
 static int was_asked(const core_params *p, const char *key)
 {
-	for (int i = 0; i < p->n_asked; i++)
-		if (!strcmp(p->asked[i], key))
-			return 1;
+	if (!p->cap_slot)
+		return 0;
+	return p->slot[find_slot(p, key, key_hash(key))] >= 0;
+}
+
+static int grow_slots(core_params *p)
+{
+	int cap = p->cap_slot ? 2 * p->cap_slot : 256;
+	int *slot = malloc((size_t)cap * sizeof *slot);
+	unsigned *hash = malloc((size_t)cap * sizeof *hash);
+	if (!slot || !hash) {
+		free(slot);
+		free(hash);
+		return -1;
+	}
+	for (int i = 0; i < cap; i++)
+		slot[i] = -1;
+	free(p->slot);
+	free(p->slot_hash);
+	p->slot = slot;
+	p->slot_hash = hash;
+	p->cap_slot = cap;
+	for (int k = 0; k < p->n_asked; k++) {
+		unsigned h = key_hash(p->asked[k]);
+		int i = find_slot(p, p->asked[k], h);
+		slot[i] = k;
+		hash[i] = h;
+	}
 	return 0;
 }
 
 static void record(core_params *p, const char *key)
 {
-	if (was_asked(p, key))
+	/* at most half full, so a probe ends on an empty slot */
+	if (2 * (p->n_asked + 1) > p->cap_slot && grow_slots(p))
+		return; /* the check may then report a key as unused: loud, not lost */
+	unsigned h = key_hash(key);
+	int i = find_slot(p, key, h);
+	if (p->slot[i] >= 0)
 		return;
 	if (p->n_asked == p->cap_asked) {
 		int cap = p->cap_asked ? 2 * p->cap_asked : 64;
 		char **a = realloc(p->asked, (size_t)cap * sizeof *a);
 		if (!a)
-			return; /* the check may then report a key as unused: loud, not lost */
+			return;
 		p->asked = a;
 		p->cap_asked = cap;
 	}
 	char *k = strdup(key);
-	if (k)
-		p->asked[p->n_asked++] = k;
+	if (!k)
+		return;
+	p->slot[i] = p->n_asked;
+	p->slot_hash[i] = h;
+	p->asked[p->n_asked++] = k;
 }
 
 /* ---- loading ------------------------------------------------------------ */
@@ -285,6 +342,8 @@ void core_params_destroy(core_params *p)
 	for (int i = 0; i < p->n_asked; i++)
 		free(p->asked[i]);
 	free(p->asked);
+	free(p->slot);
+	free(p->slot_hash);
 	free(p);
 }
 
@@ -306,7 +365,9 @@ int core_params_line(const core_params *p, const char *key)
 
 /* ---- getters ------------------------------------------------------------ */
 
-/* The first setting in the file that differs from key only in its unit. */
+/* The first setting in the file that differs from key only in its unit.
+ * Same group, so a sibling's name must begin with key's quantity followed
+ * by '_' or its end (quantity_len stops there); only such a name is built. */
 static const config_setting_t *unit_sibling(const core_params *p, const char *key, char *name,
                                             size_t cap)
 {
@@ -319,10 +380,11 @@ static const config_setting_t *unit_sibling(const core_params *p, const char *ke
 	        pl ? config_lookup(&p->cfg, parent) : config_root_setting(&p->cfg);
 	if (!g || !config_setting_is_group(g))
 		return NULL;
+	size_t q = quantity_len(last);
 	for (int i = 0; i < config_setting_length(g); i++) {
 		const config_setting_t *c = config_setting_get_elem(g, (unsigned)i);
 		const char *cn = config_setting_name(c);
-		if (!cn)
+		if (!cn || strncmp(cn, last, q) || (cn[q] != '_' && cn[q] != '\0'))
 			continue;
 		int w = snprintf(name, cap, "%s%s%s", parent, pl ? "." : "", cn);
 		if (w > 0 && (size_t)w < cap && differ_in_unit(name, key))
@@ -501,6 +563,13 @@ static int read_array(core_params *p, const config_setting_t *s, const char *key
 		return perr(p, s, key, e, CORE_ERANGE, "%d values, at most %d", len, cap);
 	for (int i = 0; i < len; i++) {
 		const config_setting_t *c = config_setting_get_elem(s, (unsigned)i);
+		if (is_number(c)) { /* the common case; the element's name only for a message */
+			double v = number_of(c);
+			if (isfinite(v) && v >= lo && v <= hi) {
+				out[i] = v;
+				continue;
+			}
+		}
 		char k[KEY_MAX + 16];
 		snprintf(k, sizeof k, "%s[%d]", key, i);
 		int r = check_number(p, c, k, lo, hi, &out[i], e);
@@ -638,9 +707,12 @@ static void walk_group(walk *w, const config_setting_t *g, char *key, size_t len
 		const char *name = config_setting_name(c);
 		if (!name)
 			continue;
-		size_t n = (size_t)snprintf(key + len, KEY_MAX - len, "%s%s", len ? "." : "", name);
+		size_t nl = strlen(name), n = nl + (len ? 1 : 0);
 		if (len + n >= KEY_MAX)
 			continue;
+		if (len)
+			key[len] = '.';
+		memcpy(key + len + (len ? 1 : 0), name, nl + 1);
 		if (config_setting_is_group(c)) {
 			walk_group(w, c, key, len + n);
 		} else if (under_prefix(key, w->prefix) && !was_asked(w->p, key)) {

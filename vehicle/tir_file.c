@@ -207,6 +207,7 @@ static const char *const table_sections[] = {"SHAPE", "DEFLECTION_LOAD_CURVE", "
 typedef struct tir_entry {
 	char section[TIR_NAME];
 	char key[TIR_NAME];
+	unsigned hash; /* of section and key */
 	int line;
 	int is_str;
 	double num;
@@ -218,6 +219,8 @@ typedef struct tir_parse {
 	const char *name;
 	tir_entry *v;
 	int n, cap;
+	int *slot; /* open addressing over v by (section, key): index or -1 */
+	int cap_slot;
 	char sections[TIR_MAX_SECTIONS][TIR_NAME];
 	int section_line[TIR_MAX_SECTIONS];
 	int n_sections;
@@ -294,14 +297,63 @@ static int parse_number(const char *s, double *out)
 	return 0;
 }
 
+/* FNV-1a of section, a separator and key. Each of the ~150 keys of a file
+ * is looked up when it is added (duplicates) and each of the 117 steerlab
+ * reads when the def is built: a linear strcmp scan took 0.65 M
+ * instructions a file, the hash a few thousand. */
+static unsigned entry_hash(const char *section, const char *key)
+{
+	unsigned h = 2166136261u;
+	for (const unsigned char *c = (const unsigned char *)section; *c; c++)
+		h = (h ^ *c) * 16777619u;
+	h = (h ^ 0x1fu) * 16777619u;
+	for (const unsigned char *c = (const unsigned char *)key; *c; c++)
+		h = (h ^ *c) * 16777619u;
+	return h;
+}
+
+/* The slot of (section, key): where it is, or the empty one where it goes. */
+static int find_slot(const tir_parse *tp, const char *section, const char *key, unsigned h)
+{
+	unsigned mask = (unsigned)tp->cap_slot - 1u;
+	for (unsigned i = h & mask;; i = (i + 1u) & mask) {
+		int k = tp->slot[i];
+		if (k < 0)
+			return (int)i;
+		const tir_entry *en = &tp->v[k];
+		if (en->hash == h && !strcmp(en->key, key) && !strcmp(en->section, section))
+			return (int)i;
+	}
+}
+
+static int grow_slots(tir_parse *tp)
+{
+	int cap = tp->cap_slot ? 2 * tp->cap_slot : 512;
+	int *slot = malloc((size_t)cap * sizeof *slot);
+	if (!slot)
+		return -1;
+	for (int i = 0; i < cap; i++)
+		slot[i] = -1;
+	free(tp->slot);
+	tp->slot = slot;
+	tp->cap_slot = cap;
+	for (int k = 0; k < tp->n; k++)
+		slot[find_slot(tp, tp->v[k].section, tp->v[k].key, tp->v[k].hash)] = k;
+	return 0;
+}
+
 static int add_entry(tir_parse *tp, const char *section, const char *key, int line, tir_entry **out,
                      core_err *e)
 {
-	for (int i = 0; i < tp->n; i++)
-		if (!strcmp(tp->v[i].section, section) && !strcmp(tp->v[i].key, key))
-			return core_errorf(e, CORE_EPARSE,
-			                   "%s:%d: duplicate key %s in [%s] (first at line %d)",
-			                   tp->name, line, key, section, tp->v[i].line);
+	/* at most half full, so a probe ends on an empty slot */
+	if (2 * (tp->n + 1) > tp->cap_slot && grow_slots(tp))
+		return core_errorf(e, CORE_ENOMEM, "%s: out of memory", tp->name);
+	unsigned h = entry_hash(section, key);
+	int si = find_slot(tp, section, key, h);
+	if (tp->slot[si] >= 0)
+		return core_errorf(e, CORE_EPARSE,
+		                   "%s:%d: duplicate key %s in [%s] (first at line %d)", tp->name,
+		                   line, key, section, tp->v[tp->slot[si]].line);
 	if (tp->n == tp->cap) {
 		int cap = tp->cap ? 2 * tp->cap : 128;
 		tir_entry *v = realloc(tp->v, (size_t)cap * sizeof *v);
@@ -310,11 +362,14 @@ static int add_entry(tir_parse *tp, const char *section, const char *key, int li
 		tp->v = v;
 		tp->cap = cap;
 	}
-	tir_entry *en = &tp->v[tp->n++];
+	tir_entry *en = &tp->v[tp->n];
 	memset(en, 0, sizeof *en);
-	snprintf(en->section, sizeof en->section, "%s", section);
-	snprintf(en->key, sizeof en->key, "%s", key);
+	/* both shorter than TIR_NAME (parse_text checks) */
+	memcpy(en->section, section, strlen(section) + 1);
+	memcpy(en->key, key, strlen(key) + 1);
+	en->hash = h;
 	en->line = line;
+	tp->slot[si] = tp->n++;
 	*out = en;
 	return 0;
 }
@@ -425,10 +480,10 @@ static int parse_text(tir_parse *tp, const char *text, core_err *e)
 
 static tir_entry *find(tir_parse *tp, const char *section, const char *key)
 {
-	for (int i = 0; i < tp->n; i++)
-		if (!strcmp(tp->v[i].section, section) && !strcmp(tp->v[i].key, key))
-			return &tp->v[i];
-	return NULL;
+	if (!tp->cap_slot)
+		return NULL;
+	int k = tp->slot[find_slot(tp, section, key, entry_hash(section, key))];
+	return k >= 0 ? &tp->v[k] : NULL;
 }
 
 static int section_line(const tir_parse *tp, const char *section)
@@ -607,10 +662,12 @@ int veh_tir_load_string(const char *text, const char *name, veh_tire_def *def, i
 		strncat(warn->msg, more, sizeof warn->msg - strlen(warn->msg) - 1);
 	}
 	free(tp.v);
+	free(tp.slot);
 	return r;
 }
 
-int veh_tir_load(const char *path, veh_tire_def *def, int *n_warnings, core_err *warn, core_err *e)
+static int load_file(const char *path, veh_tire_def *def, int *n_warnings, core_err *warn,
+                     core_err *e)
 {
 	FILE *f = fopen(path, "rb");
 	if (!f)
@@ -644,5 +701,67 @@ int veh_tir_load(const char *path, veh_tire_def *def, int *n_warnings, core_err 
 	}
 	int r = veh_tir_load_string(buf, path, def, n_warnings, warn, e);
 	free(buf);
+	return r;
+}
+
+/* ---- one parse per file while a vehicle file loads ---------------------- */
+
+/* A vehicle file names the same .tir for both axles as a rule; inside
+ * veh_tir_cache_begin/end (veh_def_load) the second read is a copy of the
+ * first one's result, warnings included. Per thread, and only for the span
+ * of one load: a file edited between two loads is read again. */
+enum { TIR_MEMO = 4 };
+
+typedef struct tir_memo {
+	int depth, n;
+	struct {
+		char path[512];
+		veh_tire_def def;
+		int n_warn;
+		core_err warn;
+	} e[TIR_MEMO];
+} tir_memo;
+
+static _Thread_local tir_memo memo;
+
+void veh_tir_cache_begin(void)
+{
+	memo.depth++;
+}
+
+void veh_tir_cache_end(void)
+{
+	CORE_ASSERT(memo.depth > 0);
+	if (--memo.depth == 0)
+		memo.n = 0;
+}
+
+int veh_tir_load(const char *path, veh_tire_def *def, int *n_warnings, core_err *warn, core_err *e)
+{
+	if (!memo.depth || strlen(path) >= sizeof memo.e[0].path)
+		return load_file(path, def, n_warnings, warn, e);
+	for (int i = 0; i < memo.n; i++) {
+		if (strcmp(memo.e[i].path, path))
+			continue;
+		*def = memo.e[i].def;
+		if (n_warnings)
+			*n_warnings = memo.e[i].n_warn;
+		if (warn)
+			*warn = memo.e[i].warn;
+		return CORE_OK;
+	}
+	int nw = 0;
+	core_err w;
+	core_err_clear(&w);
+	int *nwp = n_warnings ? n_warnings : &nw;
+	core_err *wp = warn ? warn : &w;
+	int r = load_file(path, def, nwp, wp, e);
+	if (!r && memo.n < TIR_MEMO) {
+		memcpy(memo.e[memo.n].path, path, strlen(path) + 1);
+		memo.e[memo.n].def = *def;
+		memo.e[memo.n].n_warn = *nwp;
+		memo.e[memo.n].warn = *wp;
+		memo.n++;
+	}
 	return r;
 }

@@ -260,6 +260,11 @@ void veh_tire_output_world(const veh_tire_contact *c, const veh_tire_output *o, 
  * skipped and unknown keys kept in the warning count (*n_warnings, may be
  * NULL; the first warning text goes into warn if not NULL). */
 int veh_tir_load(const char *path, veh_tire_def *def, int *n_warnings, core_err *warn, core_err *e);
+/* Between veh_tir_cache_begin() and veh_tir_cache_end() (pairs nest; per
+ * thread) veh_tir_load reads each path once and hands out copies of that
+ * result: veh_def_load, whose two axles name one .tir as a rule. */
+void veh_tir_cache_begin(void);
+void veh_tir_cache_end(void);
 /* The same from a string; `name` stands in for the file name in messages. */
 int veh_tir_load_string(const char *text, const char *name, veh_tire_def *def, int *n_warnings,
                         core_err *warn, core_err *e);

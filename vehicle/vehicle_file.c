@@ -465,7 +465,9 @@ int veh_def_load(const char *path, veh_def *d, core_err *e)
 		return r;
 	char base[VEH_PATH_MAX];
 	dir_of(path, base, sizeof base);
+	veh_tir_cache_begin();
 	r = load_params(p, path, base, d, e);
+	veh_tir_cache_end();
 	core_params_destroy(p);
 	return r;
 }
@@ -477,7 +479,9 @@ int veh_def_load_string(const char *text, const char *name, const char *base_dir
 	int r = core_params_load_string(text, name, &p, e);
 	if (r)
 		return r;
+	veh_tir_cache_begin();
 	r = load_params(p, name, base_dir ? base_dir : ".", d, e);
+	veh_tir_cache_end();
 	core_params_destroy(p);
 	return r;
 }
