@@ -28,7 +28,22 @@ struct core_params {
 	int *slot; /* open addressing over asked: index or -1; cap_slot a power of 2 */
 	unsigned *slot_hash;
 	int cap_slot;
+	/* Every setting by its dotted key, built once at load (index_build): a
+	 * libconfig lookup walks the path with strchr and a strcmp per member,
+	 * 0.64 M instructions for the ~700 lookups of a vehicle start. */
+	struct {
+		const config_setting_t *s;
+		unsigned hash;
+		unsigned key; /* offset into ix_keys */
+	} * ix;
+	int n_ix, cap_ix;
+	int *ix_slot; /* open addressing over ix: index or -1; cap_ix_slot a power of 2 */
+	int cap_ix_slot;
+	char *ix_keys;
+	size_t len_keys, cap_keys;
 };
+
+static const config_setting_t *lookup(const core_params *p, const char *key);
 
 /* ---- messages ---------------------------------------------------------- */
 
@@ -88,7 +103,7 @@ static const config_setting_t *nearest(const core_params *p, const char *key)
 	char buf[KEY_MAX];
 	snprintf(buf, sizeof buf, "%s", key);
 	for (;;) {
-		const config_setting_t *s = config_lookup(&p->cfg, buf);
+		const config_setting_t *s = lookup(p, buf);
 		if (s)
 			return s;
 		char *dot = strrchr(buf, '.');
@@ -259,6 +274,121 @@ static void record(core_params *p, const char *key)
 	p->asked[p->n_asked++] = k;
 }
 
+/* ---- the key index ------------------------------------------------------ */
+
+static int ix_add(core_params *p, const config_setting_t *s, const char *key, size_t n)
+{
+	if (p->n_ix == p->cap_ix) {
+		int cap = p->cap_ix ? 2 * p->cap_ix : 256;
+		void *v = realloc(p->ix, (size_t)cap * sizeof *p->ix);
+		if (!v)
+			return -1;
+		p->ix = v;
+		p->cap_ix = cap;
+	}
+	if (p->len_keys + n + 1 > p->cap_keys) {
+		size_t cap = p->cap_keys ? 2 * p->cap_keys : 8192;
+		while (cap < p->len_keys + n + 1)
+			cap *= 2;
+		char *k = realloc(p->ix_keys, cap);
+		if (!k)
+			return -1;
+		p->ix_keys = k;
+		p->cap_keys = cap;
+	}
+	memcpy(p->ix_keys + p->len_keys, key, n + 1);
+	p->ix[p->n_ix].s = s;
+	p->ix[p->n_ix].hash = key_hash(key);
+	p->ix[p->n_ix].key = (unsigned)p->len_keys;
+	p->n_ix++;
+	p->len_keys += n + 1;
+	return 0;
+}
+
+static int ix_walk(core_params *p, const config_setting_t *g, char *key, size_t len)
+{
+	for (int i = 0; i < config_setting_length(g); i++) {
+		const config_setting_t *c = config_setting_get_elem(g, (unsigned)i);
+		const char *name = config_setting_name(c);
+		if (!name)
+			continue;
+		size_t nl = strlen(name), n = len + (len ? 1 : 0) + nl;
+		if (n >= KEY_MAX)
+			return -1; /* too long for a getter's key: let libconfig look it up */
+		if (len)
+			key[len] = '.';
+		memcpy(key + len + (len ? 1 : 0), name, nl + 1);
+		if (ix_add(p, c, key, n) || (config_setting_is_group(c) && ix_walk(p, c, key, n)))
+			return -1;
+		key[len] = '\0';
+	}
+	return 0;
+}
+
+static int ix_find_slot(const core_params *p, const char *key, unsigned h)
+{
+	unsigned mask = (unsigned)p->cap_ix_slot - 1u;
+	for (unsigned i = h & mask;; i = (i + 1u) & mask) {
+		int k = p->ix_slot[i];
+		if (k < 0 || (p->ix[k].hash == h && !strcmp(p->ix_keys + p->ix[k].key, key)))
+			return (int)i;
+	}
+}
+
+/* Without an index (out of memory, a very long key) every lookup goes to
+ * libconfig as before. */
+static void index_build(core_params *p)
+{
+	char key[KEY_MAX] = "";
+	int ok = !ix_walk(p, config_root_setting(&p->cfg), key, 0);
+	int cap = 16;
+	while (ok && cap < 2 * p->n_ix + 2)
+		cap *= 2;
+	if (ok)
+		p->ix_slot = malloc((size_t)cap * sizeof *p->ix_slot);
+	if (!ok || !p->ix_slot) {
+		free(p->ix);
+		free(p->ix_keys);
+		p->ix = NULL;
+		p->ix_keys = NULL;
+		p->n_ix = 0;
+		return;
+	}
+	p->cap_ix_slot = cap;
+	for (int i = 0; i < cap; i++)
+		p->ix_slot[i] = -1;
+	for (int k = 0; k < p->n_ix; k++)
+		p->ix_slot[ix_find_slot(p, p->ix_keys + p->ix[k].key, p->ix[k].hash)] = k;
+}
+
+/* A dotted path of libconfig names ([A-Za-z*][-A-Za-z0-9_*]*): the index
+ * answers it, present or not. Anything else goes to config_lookup. */
+static int plain_key(const char *key)
+{
+	const char *c = key;
+	for (;;) {
+		if (!((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || *c == '*'))
+			return 0;
+		for (c++; (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') ||
+		          (*c >= '0' && *c <= '9') || *c == '_' || *c == '-' || *c == '*';
+		     c++)
+			;
+		if (*c == '\0')
+			return 1;
+		if (*c != '.')
+			return 0;
+		c++;
+	}
+}
+
+static const config_setting_t *lookup(const core_params *p, const char *key)
+{
+	if (!p->ix_slot || !plain_key(key))
+		return config_lookup(&p->cfg, key);
+	int k = p->ix_slot[ix_find_slot(p, key, key_hash(key))];
+	return k >= 0 ? p->ix[k].s : NULL;
+}
+
 /* ---- loading ------------------------------------------------------------ */
 
 static int load_error(core_params *p, const char *name, core_err *e)
@@ -314,6 +444,7 @@ int core_params_load(const char *path, core_params **out, core_err *e)
 		core_params_destroy(p);
 		return r;
 	}
+	index_build(p);
 	*out = p;
 	return CORE_OK;
 }
@@ -330,6 +461,7 @@ int core_params_load_string(const char *text, const char *name, core_params **ou
 		core_params_destroy(p);
 		return r;
 	}
+	index_build(p);
 	*out = p;
 	return CORE_OK;
 }
@@ -344,6 +476,9 @@ void core_params_destroy(core_params *p)
 	free(p->asked);
 	free(p->slot);
 	free(p->slot_hash);
+	free(p->ix);
+	free(p->ix_slot);
+	free(p->ix_keys);
 	free(p);
 }
 
@@ -354,12 +489,12 @@ const char *core_params_path(const core_params *p)
 
 int core_params_has(const core_params *p, const char *key)
 {
-	return p && key && config_lookup(&p->cfg, key) != NULL;
+	return p && key && lookup(p, key) != NULL;
 }
 
 int core_params_line(const core_params *p, const char *key)
 {
-	const config_setting_t *s = p && key ? config_lookup(&p->cfg, key) : NULL;
+	const config_setting_t *s = p && key ? lookup(p, key) : NULL;
 	return s ? config_setting_source_line(s) : 0;
 }
 
@@ -376,8 +511,7 @@ static const config_setting_t *unit_sibling(const core_params *p, const char *ke
 	split_key(key, &pl, &last);
 	char parent[KEY_MAX];
 	snprintf(parent, sizeof parent, "%.*s", (int)pl, key);
-	const config_setting_t *g =
-	        pl ? config_lookup(&p->cfg, parent) : config_root_setting(&p->cfg);
+	const config_setting_t *g = pl ? lookup(p, parent) : config_root_setting(&p->cfg);
 	if (!g || !config_setting_is_group(g))
 		return NULL;
 	size_t q = quantity_len(last);
@@ -464,7 +598,7 @@ int core_params_get(core_params *p, const char *key, double lo, double hi, doubl
 {
 	CORE_ASSERT(p && key && out);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	if (!s)
 		return missing(p, key, e);
 	return check_number(p, s, key, lo, hi, out, e);
@@ -475,7 +609,7 @@ int core_params_get_opt(core_params *p, const char *key, double def, double lo, 
 {
 	CORE_ASSERT(p && key && out);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	if (!s) {
 		char sib[KEY_MAX];
 		const config_setting_t *u = unit_sibling(p, key, sib, sizeof sib);
@@ -492,7 +626,7 @@ int core_params_get_int(core_params *p, const char *key, long lo, long hi, long 
 {
 	CORE_ASSERT(p && key && out);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	if (!s) {
 		if (required)
 			return missing(p, key, e);
@@ -515,7 +649,7 @@ int core_params_get_bool(core_params *p, const char *key, int def, int *out, cor
 {
 	CORE_ASSERT(p && key && out);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	if (!s) {
 		*out = def;
 		return CORE_OK;
@@ -532,7 +666,7 @@ int core_params_get_string(core_params *p, const char *key, const char *def, cha
 {
 	CORE_ASSERT(p && key && out && cap > 0);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	const char *v;
 	if (!s) {
 		if (!def)
@@ -585,7 +719,7 @@ int core_params_get_array(core_params *p, const char *key, double lo, double hi,
 {
 	CORE_ASSERT(p && key && out && n);
 	record(p, key);
-	const config_setting_t *s = config_lookup(&p->cfg, key);
+	const config_setting_t *s = lookup(p, key);
 	if (!s)
 		return missing(p, key, e);
 	return read_array(p, s, key, lo, hi, out, cap, n, e);
@@ -593,7 +727,7 @@ int core_params_get_array(core_params *p, const char *key, double lo, double hi,
 
 static int table_error(core_params *p, const char *key, const core_err *inner, core_err *e)
 {
-	return perr(p, config_lookup(&p->cfg, key), key, e, CORE_EINVAL, "%s", inner->msg);
+	return perr(p, lookup(p, key), key, e, CORE_EINVAL, "%s", inner->msg);
 }
 
 int core_params_get_lut1(core_params *p, const char *xkey, const char *ykey, core_lut1 *t,
@@ -606,8 +740,8 @@ int core_params_get_lut1(core_params *p, const char *xkey, const char *ykey, cor
 	    (r = core_params_get_array(p, ykey, -INFINITY, INFINITY, y, CORE_LUT_MAX, &ny, e)))
 		return r;
 	if (nx != ny)
-		return perr(p, config_lookup(&p->cfg, ykey), ykey, e, CORE_EINVAL,
-		            "%d values, but %s has %d", ny, xkey, nx);
+		return perr(p, lookup(p, ykey), ykey, e, CORE_EINVAL, "%d values, but %s has %d",
+		            ny, xkey, nx);
 	core_err inner;
 	if (core_lut1_set(t, x, y, nx, &inner) != CORE_OK)
 		return table_error(p, !strncmp(inner.msg, "table x", 7) ? xkey : ykey, &inner, e);
@@ -625,7 +759,7 @@ int core_params_get_lut2(core_params *p, const char *xkey, const char *ykey, con
 	    (r = core_params_get_array(p, ykey, -INFINITY, INFINITY, y, CORE_LUT_MAX, &ny, e)))
 		return r;
 	record(p, zkey);
-	const config_setting_t *s = config_lookup(&p->cfg, zkey);
+	const config_setting_t *s = lookup(p, zkey);
 	if (!s)
 		return missing(p, zkey, e);
 	if (config_setting_type(s) == CONFIG_TYPE_LIST && config_setting_length(s) > 0 &&

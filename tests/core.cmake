@@ -21,6 +21,8 @@ steerlab_add_test_program(test_core
 		lut1_interpolates_and_clamps
 		lut2_bilinear_and_clamps
 		params_parse_comments_arrays
+		params_index_agrees_with_libconfig
+		params_many_keys_asked_once
 		params_unknown_key_names_file_line_key
 		params_missing_key
 		params_wrong_unit_suffix

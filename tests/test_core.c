@@ -5,6 +5,8 @@
 #include "test.h"
 #include "trace.h"
 
+#include <libconfig.h>
+
 #include <stdint.h>
 #include <stdlib.h>
 
@@ -577,6 +579,87 @@ static int params_parse_comments_arrays(void)
 	ENSURE(!strcmp(core_params_path(p), "minivan.cfg"));
 	core_params_destroy(p);
 	core_params_destroy(NULL);
+	return 0;
+}
+
+/* The key index (params.c) answers as libconfig's own lookup does: present
+ * or not, the same setting's line, for plain dotted keys and for the paths
+ * it leaves to libconfig (an element [i], other separators). */
+static int params_index_agrees_with_libconfig(void)
+{
+	const char *text = "a = 1;\n"
+	                   "g: {\n"
+	                   "  x_m = 2.0;\n"
+	                   "  h: { deep-key = 3; list = (1, \"s\", { in = 4; }); };\n"
+	                   "  arr = [1.0, 2.0];\n"
+	                   "};\n"
+	                   "Upper: { K = true; };\n";
+	core_params *p = NULL;
+	core_err e;
+	ENSURE(core_params_load_string(text, "ix.cfg", &p, &e) == 0);
+	config_t cfg;
+	config_init(&cfg);
+	ENSURE(config_read_string(&cfg, text));
+	static const char *const keys[] = {
+	        "a",
+	        "g",
+	        "g.x_m",
+	        "g.h",
+	        "g.h.deep-key",
+	        "g.h.list",
+	        "g.arr",
+	        "Upper.K",
+	        "upper.K",
+	        "g.x",
+	        "g.x_m.y",
+	        "g.arr.[1]",
+	        "g.h.list.[2].in",
+	        "g/h/deep-key",
+	        "g:x_m",
+	        "g..x_m",
+	        ".a",
+	        "a.",
+	        "",
+	        "nothing.at.all",
+	};
+	for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
+		const config_setting_t *s = config_lookup(&cfg, keys[i]);
+		int line = s ? config_setting_source_line(s) : 0;
+		if (core_params_has(p, keys[i]) != (s != NULL) ||
+		    core_params_line(p, keys[i]) != line) {
+			printf("key '%s': libconfig %s line %d, params %d line %d\n", keys[i],
+			       s ? "has" : "has not", line, core_params_has(p, keys[i]),
+			       core_params_line(p, keys[i]));
+			return 1;
+		}
+	}
+	config_destroy(&cfg);
+	core_params_destroy(p);
+	return 0;
+}
+
+/* More keys asked than the first hash tables hold: each still counts once. */
+static int params_many_keys_asked_once(void)
+{
+	static char text[32768];
+	size_t n = 0;
+	for (int i = 0; i < 700; i++)
+		n += (size_t)snprintf(text + n, sizeof text - n, "k%d_m = %d.0;\n", i, i);
+	n += (size_t)snprintf(text + n, sizeof text - n, "stray_m = 1.0;\n");
+	core_params *p = NULL;
+	core_err e;
+	ENSURE(n < sizeof text && core_params_load_string(text, "many.cfg", &p, &e) == 0);
+	for (int pass = 0; pass < 2; pass++) {
+		for (int i = 0; i < 700; i++) {
+			char k[16];
+			double v;
+			snprintf(k, sizeof k, "k%d_m", i);
+			ENSURE(core_params_get(p, k, 0, 1e4, &v, &e) == 0 && v == i);
+		}
+	}
+	ENSURE(core_params_check_unused(p, "", &e) == CORE_EINVAL);
+	ENSURE(contains(e.msg, "many.cfg:701: stray_m: unknown key") && !contains(e.msg, "more"));
+	core_params_destroy(p);
 	return 0;
 }
 
@@ -1192,6 +1275,8 @@ static const test_case cases[] = {
         {"lut1_interpolates_and_clamps", lut1_interpolates_and_clamps},
         {"lut2_bilinear_and_clamps", lut2_bilinear_and_clamps},
         {"params_parse_comments_arrays", params_parse_comments_arrays},
+        {"params_index_agrees_with_libconfig", params_index_agrees_with_libconfig},
+        {"params_many_keys_asked_once", params_many_keys_asked_once},
         {"params_unknown_key_names_file_line_key", params_unknown_key_names_file_line_key},
         {"params_missing_key", params_missing_key},
         {"params_wrong_unit_suffix", params_wrong_unit_suffix},

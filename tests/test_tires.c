@@ -1037,6 +1037,38 @@ static int tir_malformed_line_named(void)
 	return 0;
 }
 
+/* Inside veh_tir_cache_begin/end (veh_def_load) a path is read once; the
+ * copies handed out are the file's def and warnings, and a file rewritten
+ * after the span is read again. */
+static int tir_cache_gives_the_files_result(void)
+{
+	const char *src = read_asset("pc_205_55r16.tir");
+	ENSURE(src);
+	static char buf[65536];
+	edit_line(src, "PCY1", "PCY1 = 1.25\nPPY1 = 0.5\n", buf, sizeof buf);
+	const char *path = TMP "/cache.tir";
+	FILE *f = fopen(path, "w");
+	ENSURE(f && fputs(buf, f) >= 0 && fclose(f) == 0);
+	veh_tire_def ref, a, b;
+	core_err e, wr, wa, wb;
+	int nr = -1, na = -1, nb = -1;
+	ENSURE(veh_tir_load(path, &ref, &nr, &wr, &e) == CORE_OK && nr == 1 && ref.mf.pcy1 == 1.25);
+	veh_tir_cache_begin();
+	ENSURE(veh_tir_load(path, &a, &na, &wa, &e) == CORE_OK);
+	ENSURE(veh_tir_load(path, &b, NULL, NULL, &e) == CORE_OK); /* from the cache */
+	ENSURE(veh_tir_load(path, &b, &nb, &wb, &e) == CORE_OK);
+	ENSURE(veh_tir_load(TMP "/no_such.tir", &a, NULL, NULL, &e) == CORE_EIO);
+	veh_tir_cache_end();
+	ENSURE(!memcmp(&ref, &b, sizeof ref) && na == 1 && nb == 1);
+	ENSURE(!strcmp(wr.msg, wa.msg) && !strcmp(wr.msg, wb.msg) && contains(wb.msg, "PPY1"));
+	/* after the span: the file as it is now */
+	f = fopen(path, "w");
+	ENSURE(f && fputs(src, f) >= 0 && fclose(f) == 0);
+	ENSURE(veh_tir_load(path, &a, &na, &wa, &e) == CORE_OK && na == 0 && a.mf.pcy1 != 1.25);
+	remove(path);
+	return 0;
+}
+
 static int tir_unknown_section_and_keys_tolerated(void)
 {
 	const char *src = read_asset("pc_205_55r16.tir");
@@ -1587,6 +1619,7 @@ static const test_case cases[] = {
          tir_missing_coefficient_names_file_line_key},
         {"tir_malformed_line_named", tir_malformed_line_named},
         {"tir_unknown_section_and_keys_tolerated", tir_unknown_section_and_keys_tolerated},
+        {"tir_cache_gives_the_files_result", tir_cache_gives_the_files_result},
         {"tir_mf61_style_file_reads", tir_mf61_style_file_reads},
         {"tir_units_converted", tir_units_converted},
         {"tire_params_group", tire_params_group},

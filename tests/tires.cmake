@@ -29,6 +29,7 @@ steerlab_add_test_program(test_tires
 		tir_missing_coefficient_names_file_line_key
 		tir_malformed_line_named
 		tir_unknown_section_and_keys_tolerated
+		tir_cache_gives_the_files_result
 		tir_mf61_style_file_reads
 		tir_units_converted
 		tire_params_group
