@@ -362,30 +362,33 @@ static void index_build(core_params *p)
 }
 
 /* A dotted path of libconfig names ([A-Za-z*][-A-Za-z0-9_*]*): the index
- * answers it, present or not. Anything else goes to config_lookup. */
-static int plain_key(const char *key)
+ * answers it, present or not; *h is key_hash(key). Anything else goes to
+ * config_lookup. */
+static int plain_key(const char *key, unsigned *h)
 {
-	const char *c = key;
-	for (;;) {
-		if (!((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || *c == '*'))
+	unsigned x = 2166136261u;
+	int first = 1;
+	for (const unsigned char *c = (const unsigned char *)key;; c++) {
+		int alpha = (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || *c == '*';
+		if (first ? !alpha
+		          : !(alpha || (*c >= '0' && *c <= '9') || *c == '_' || *c == '-' ||
+		              *c == '.' || *c == '\0'))
 			return 0;
-		for (c++; (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') ||
-		          (*c >= '0' && *c <= '9') || *c == '_' || *c == '-' || *c == '*';
-		     c++)
-			;
-		if (*c == '\0')
+		if (*c == '\0') {
+			*h = x;
 			return 1;
-		if (*c != '.')
-			return 0;
-		c++;
+		}
+		first = *c == '.';
+		x = (x ^ *c) * 16777619u;
 	}
 }
 
 static const config_setting_t *lookup(const core_params *p, const char *key)
 {
-	if (!p->ix_slot || !plain_key(key))
+	unsigned h;
+	if (!p->ix_slot || !plain_key(key, &h))
 		return config_lookup(&p->cfg, key);
-	int k = p->ix_slot[ix_find_slot(p, key, key_hash(key))];
+	int k = p->ix_slot[ix_find_slot(p, key, h)];
 	return k >= 0 ? p->ix[k].s : NULL;
 }
 

@@ -70,35 +70,41 @@ static void default_axle(veh_axle_def *a, int front)
 	a->tire = veh_tire_default_def();
 }
 
+/* In place: a veh_def is 26 kB, and load_params fills the caller's. */
+static void default_def(veh_def *d)
+{
+	memset(d, 0, sizeof *d);
+	snprintf(d->name, sizeof d->name, "default");
+	d->mass_kg = 1400.0;
+	d->front_load_share = 0.6;
+	d->cg_height_m = 0.55;
+	d->ixx_kgm2 = 500.0;
+	d->iyy_kgm2 = 2000.0;
+	d->izz_kgm2 = 2100.0;
+	d->wheelbase_m = 2.6;
+	d->track_front_m = 1.55;
+	d->track_rear_m = 1.52;
+	d->length_m = 4.25;
+	d->rack_mass_kg = 3.0;
+	d->rack_travel_max_m = 0.075;
+	d->max_speed_mps = 250.0 / 3.6;
+	default_axle(&d->front, 1);
+	default_axle(&d->rear, 0);
+	d->rolling_coefficient = 0.012;
+	d->drag_area_m2 = 0.65;
+	d->air_density_kg_m3 = 1.2;
+	d->driver = veh_driver_default_def();
+	d->feedback = VEH_FEEDBACK_RACK_FORCE;
+	d->steer = steer_default_def(STEER_EPS);
+	d->road = veh_road_default_def();
+	d->dt_s = 1e-3;
+	d->substeps = 10;
+}
+
 veh_def veh_default_def(void)
 {
 	veh_def d;
-	memset(&d, 0, sizeof d);
-	snprintf(d.name, sizeof d.name, "default");
-	d.mass_kg = 1400.0;
-	d.front_load_share = 0.6;
-	d.cg_height_m = 0.55;
-	d.ixx_kgm2 = 500.0;
-	d.iyy_kgm2 = 2000.0;
-	d.izz_kgm2 = 2100.0;
-	d.wheelbase_m = 2.6;
-	d.track_front_m = 1.55;
-	d.track_rear_m = 1.52;
-	d.length_m = 4.25;
-	d.rack_mass_kg = 3.0;
-	d.rack_travel_max_m = 0.075;
-	d.max_speed_mps = 250.0 / 3.6;
-	default_axle(&d.front, 1);
-	default_axle(&d.rear, 0);
-	d.rolling_coefficient = 0.012;
-	d.drag_area_m2 = 0.65;
-	d.air_density_kg_m3 = 1.2;
-	d.driver = veh_driver_default_def();
-	d.feedback = VEH_FEEDBACK_RACK_FORCE;
-	d.steer = steer_default_def(STEER_EPS);
-	d.road = veh_road_default_def();
-	d.dt_s = 1e-3;
-	d.substeps = 10;
+	default_def(&d);
 	return d;
 }
 
@@ -344,7 +350,7 @@ static void dir_of(const char *path, char *dir, size_t cap)
 static int load_params(core_params *p, const char *file, const char *base, veh_def *d, core_err *e)
 {
 	int r;
-	*d = veh_default_def();
+	default_def(d);
 	snprintf(d->path, sizeof d->path, "%s", file);
 	char nm[64];
 	if ((r = core_params_get_string(p, "name", "", nm, sizeof nm, e)))
