@@ -38,7 +38,8 @@
  * Angle drive: DOF 1 follows the imposed angle and rate; the rim torque is what imposes it,
  * J1 (rate change)/dt + T12 + Tf1.
  */
-#include "steer_private.h"
+#include "eps_control.h"
+#include "steer_lanes.h"
 
 #include <math.h>
 
@@ -75,27 +76,111 @@ void steer_eps_derive(steer_system *s)
 	steer_cardan_derive(s);
 }
 
-/* The sub-step (after steer_prepare; the terms in s->fast.on, steer_private.h). Nothing
- * is written to s before the new state is known finite. */
-int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
+/* The state a sub-step steps, held in locals over a run of sub-steps (steer_eps_substeps). */
+typedef struct eps_state {
+	double th1, th2, th3, w1, w2, w3; /* q, qd */
+	double de, dr, z_kp;              /* the road wheel (kingpin feedback) */
+	int delta_valid;
+	double prev_rate;            /* prev_sw_rate_rad_s */
+	double comp_prev, comp_rate; /* the assist compensator */
+	steer_v4 z;                  /* bristles: column, torsion bar, rack, compensation */
+} eps_state;
+
+/* what a sub-step gives besides its state (steer_output) */
+typedef struct eps_result {
+	double rim, teps, tas, twist, f_rack, kingpin;
+} eps_result;
+
+STEER_LANES_INLINE void eps_load(const steer_system *s, eps_state *st)
+{
+	st->th1 = s->q[0];
+	st->th2 = s->q[1];
+	st->th3 = s->q[2];
+	st->w1 = s->qd[0];
+	st->w2 = s->qd[1];
+	st->w3 = s->qd[2];
+	st->de = s->delta_rad;
+	st->dr = s->delta_rate_rad_s;
+	st->z_kp = s->fr_kp.z;
+	st->delta_valid = s->delta_valid;
+	st->prev_rate = s->prev_sw_rate_rad_s;
+	st->comp_prev = s->comp_tas_prev_nm;
+	st->comp_rate = s->comp_rate_nm_s;
+	st->z = (steer_v4){s->fr_col.z, s->fr_tb.z, s->fr_rack.z, s->fr_comp.z};
+}
+
+STEER_LANES_INLINE void eps_store(steer_system *s, const eps_state *st)
+{
+	s->q[0] = st->th1;
+	s->q[1] = st->th2;
+	s->q[2] = st->th3;
+	s->qd[0] = st->w1;
+	s->qd[1] = st->w2;
+	s->qd[2] = st->w3;
+	s->delta_rad = st->de;
+	s->delta_rate_rad_s = st->dr;
+	s->fr_kp.z = st->z_kp;
+	s->delta_valid = st->delta_valid;
+	s->prev_sw_rate_rad_s = st->prev_rate;
+	s->comp_tas_prev_nm = st->comp_prev;
+	s->comp_rate_nm_s = st->comp_rate;
+	s->fr_col.z = st->z[STEER_LANE_COL];
+	s->fr_tb.z = st->z[STEER_LANE_TB];
+	s->fr_rack.z = st->z[STEER_LANE_RACK];
+	s->fr_comp.z = st->z[STEER_LANE_COMP];
+}
+
+STEER_LANES_INLINE void eps_output(const steer_system *s, const eps_state *st, const eps_result *r,
+                                   steer_output *out)
+{
+	const double tau = s->def.rack.gain_m_rad;
+	out->sw_angle_rad = st->th1;
+	out->sw_rate_rad_s = st->w1;
+	out->sw_torque_nm = r->rim;
+	out->rack_pos_m = tau * st->th3;
+	out->rack_vel_m_s = tau * st->w3;
+	out->road_wheel_angle_rad = st->de;
+	out->assist_torque_nm = r->teps;
+	out->tas_torque_nm = r->tas;
+	out->kingpin_torque_nm = r->kingpin;
+	out->column_twist_rad = r->twist;
+	out->rack_force_n = r->f_rack;
+}
+
+/* One sub-step from *st (after steer_prepare; the terms in s->fast.on, steer_private.h):
+ * the angle drive's sw_angle, sw_rate, or the torque drive's driver torque, and with
+ * rack-force feedback the rack force; angle and kingpin are s->fast's drive and feedback
+ * (constants where the caller is specialised for them). *st and *r are written only once the new
+ * state is known finite (CORE_ENUM otherwise); s only in its tables' search caches. */
+STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_rad,
+                                double sw_rate_rad_s, double driver_torque_nm, double rack_force_n,
+                                eps_result *r, const int angle, const int kingpin)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
 	const unsigned on = f->on;
 	const double dt = d->dt_s, tau = d->rack.gain_m_rad;
-	double th1 = s->q[0], th2 = s->q[1], th3 = s->q[2];
-	double w1 = s->qd[0], w2 = s->qd[1], w3 = s->qd[2];
-	const int angle = f->mode == STEER_DRIVE_ANGLE;
+	double th1 = st->th1, th2 = st->th2, th3 = st->th3;
+	double w1 = st->w1, w2 = st->w2, w3 = st->w3;
 	if (angle) {
-		th1 = in->sw_angle_rad;
-		w1 = in->sw_rate_rad_s;
+		th1 = sw_angle_rad;
+		w1 = sw_rate_rad_s;
 	}
 	const double y = tau * th3, yd = tau * w3;
 
-	/* road feedback */
+	/* road feedback: with kingpin feedback from the tyre forces at the road wheels
+	 * (seed 002), else the rack force the vehicle gave */
 	steer_wheel_step ws;
-	const int kingpin = f->feedback == STEER_FEEDBACK_KINGPIN;
-	const double f_rack = steer_road_feedback(s, in, y, &ws);
+	ws.kingpin_nm = 0.0;
+	double f_rack = rack_force_n;
+	if (kingpin) {
+		ws.delta_rad = st->de;
+		ws.rate_rad_s = st->dr;
+		ws.z_kp = st->z_kp;
+		ws.valid = st->delta_valid;
+		steer_wheel_forces(s, y, &ws);
+		f_rack = ws.rack_force_n;
+	}
 
 	/* elastic and viscous couplings, eq. 4; K1, D1 act behind the intermediate shaft's
 	 * Cardan joints, which pass f' (t12) back to DOF 1 (steer_private.h) */
@@ -112,26 +197,7 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	if (on & STEER_ON_TB_DAMP)
 		t23 += f->c_tb * (w2 - w3);
 
-	/* friction at each DOF, eqs. 1-2 */
-	double tf1 = 0.0, tf2 = 0.0, tf3 = 0.0;
-	double z1 = s->fr_col.z, z2 = s->fr_tb.z, z3 = s->fr_rack.z;
-	if (on & STEER_ON_COL_FR) {
-		const steer_lugre_out o = steer_lugre_fast(&s->fr_col, z1, w1, dt);
-		tf1 = o.f;
-		z1 = o.z;
-	}
-	if (on & STEER_ON_TB_FR) {
-		const steer_lugre_out o = steer_lugre_fast(&s->fr_tb, z2, w2, dt);
-		tf2 = o.f;
-		z2 = o.z;
-	}
-	if (on & STEER_ON_RACK_FR) {
-		const steer_lugre_out o = steer_lugre_fast_load(&s->fr_rack, z3, yd, f_rack, dt);
-		tf3 = tau * o.f;
-		z3 = o.z;
-	}
-
-	/* the torque-and-angle sensor, eqs. 12-13, and the EPS, eq. 14 */
+	/* the torque-and-angle sensor, eqs. 12-13 */
 	double theta_s, rate_s, tas;
 	const double tbar = d->torsion_bar.stiffness_nm_rad * twist;
 	if (on & STEER_ON_ADDED_SENSOR) {
@@ -145,8 +211,19 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 		rate_s = w2;
 		tas = tbar; /* eq. 12 */
 	}
-	steer_eps_ctl_state cs;
-	const double teps = steer_eps_control(s, theta_s, rate_s, tas, tbar, &cs);
+
+	/* friction at each DOF, eqs. 1-2, and the friction compensation's model (§2.6), in
+	 * the lanes of one vector (steer_lanes.h) */
+	steer_v4 z = st->z;
+	const steer_v4 fr =
+	        steer_lugre_fast4(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, f_rack, dt);
+	const double tf1 = fr[STEER_LANE_COL], tf2 = fr[STEER_LANE_TB];
+	const double tf3 = tau * fr[STEER_LANE_RACK];
+
+	/* the EPS, eq. 14 */
+	steer_eps_ctl_state cs = {st->comp_prev, st->comp_rate};
+	const double teps =
+	        steer_eps_control(s, theta_s, rate_s, tas, tbar, fr[STEER_LANE_COMP], &cs);
 
 	double t3 = t23 + teps + tau * f_rack - tf3; /* eq. 5, row 3 */
 	if (on & STEER_ON_RACK_DAMP)
@@ -155,10 +232,10 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const double a3 = t3 * f->inv_j2;
 	double a1, rim;
 	if (angle) {
-		a1 = (w1 - s->prev_sw_rate_rad_s) * f->inv_dt;
+		a1 = (w1 - st->prev_rate) * f->inv_dt;
 		rim = s->j[0] * a1 + t12w + tf1;
 	} else {
-		rim = in->driver_torque_nm;
+		rim = driver_torque_nm;
 		a1 = (rim - t12w - tf1) * f->inv_j0;
 	}
 
@@ -179,37 +256,119 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 		de = tau * th3 * f->inv_arm;
 		dr = tau * w3 * f->inv_arm;
 	}
-	if (CORE_NEVER(!steer_all_finite10(th1, th2, th3, w1, w2, w3, de, dr, rim, teps)))
+	/* the whole new state is finite when these six are: each rate enters its angle as
+	 * th += w dt with dt > 0 (in the angle drive w1 is the checked input), and a
+	 * non-finite teps leaves t3, so w3 and th3, non-finite */
+	if (CORE_NEVER(!steer_all_finite6(th1, th2, th3, de, dr, rim)))
 		return CORE_ENUM;
-	s->q[0] = th1;
-	s->q[1] = th2;
-	s->q[2] = th3;
-	s->qd[0] = w1;
-	s->qd[1] = w2;
-	s->qd[2] = w3;
-	s->delta_rad = de;
-	s->delta_rate_rad_s = dr;
-	s->delta_valid = kingpin; /* rack-force feedback: the wheel DOF follows the rack */
+	st->th1 = th1;
+	st->th2 = th2;
+	st->th3 = th3;
+	st->w1 = w1;
+	st->w2 = w2;
+	st->w3 = w3;
+	st->de = de;
+	st->dr = dr;
+	st->delta_valid = kingpin; /* rack-force feedback: the wheel DOF follows the rack */
 	if (kingpin)
-		s->fr_kp.z = ws.z_kp;
-	s->prev_sw_rate_rad_s = w1;
-	s->fr_col.z = z1;
-	s->fr_tb.z = z2;
-	s->fr_rack.z = z3;
-	s->fr_comp.z = cs.z_comp;
-	s->comp_tas_prev_nm = cs.comp_tas_prev_nm;
-	s->comp_rate_nm_s = cs.comp_rate_nm_s;
-
-	out->sw_angle_rad = th1;
-	out->sw_rate_rad_s = w1;
-	out->sw_torque_nm = rim;
-	out->rack_pos_m = tau * th3;
-	out->rack_vel_m_s = tau * w3;
-	out->road_wheel_angle_rad = de;
-	out->assist_torque_nm = teps;
-	out->tas_torque_nm = tas;
-	out->kingpin_torque_nm = ws.kingpin_nm;
-	out->column_twist_rad = twist;
-	out->rack_force_n = f_rack;
+		st->z_kp = ws.z_kp;
+	st->prev_rate = w1;
+	st->comp_prev = cs.comp_tas_prev_nm;
+	st->comp_rate = cs.comp_rate_nm_s;
+	st->z = z;
+	r->rim = rim;
+	r->teps = teps;
+	r->tas = tas;
+	r->twist = twist;
+	r->f_rack = f_rack;
+	r->kingpin = ws.kingpin_nm;
 	return CORE_OK;
+}
+
+/* The sub-step (after steer_prepare). Nothing is written to s before the new state is
+ * known finite. */
+int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
+{
+	eps_state st;
+	eps_result r;
+	eps_load(s, &st);
+	const int rc = eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
+	                        in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
+	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN);
+	if (rc != CORE_OK)
+		return rc;
+	eps_store(s, &st);
+	eps_output(s, &st, &r, out);
+	return CORE_OK;
+}
+
+/* Sub-step k of n of steer_substeps: at the angle a0 + (a1 - a0) k / n and the rack force
+ * plus the end stops' push from the rack at the start of the sub-step. A non-finite angle
+ * or rack force makes the new state non-finite (th1, th3), so it is told apart from a state
+ * that went non-finite only then. */
+STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input *in, eps_state *st,
+                                     eps_result *r, int k, const int angle, const int kingpin)
+{
+	double angle_k = 0.0, f_rack = 0.0;
+	if (angle)
+		angle_k = in->sw_angle0_rad +
+		          (in->sw_angle1_rad - in->sw_angle0_rad) * (double)k / (double)in->n;
+	if (!kingpin) {
+		const double tau = s->def.rack.gain_m_rad;
+		f_rack = in->rack_force_n + steer_rack_stop_force(in, tau * st->th3, tau * st->w3);
+	}
+	int rc = eps_core(s, st, angle_k, in->sw_rate_rad_s, in->driver_torque_nm, f_rack, r, angle,
+	                  kingpin);
+	if (CORE_NEVER(rc != CORE_OK) && (!isfinite(angle_k) || !isfinite(f_rack)))
+		rc = CORE_EINVAL;
+	return rc;
+}
+
+/* steer_substeps for the EPS (steering.c checked what is held), for a drive and a
+ * feedback: the state in locals, s written once at the end or at the first failure (the
+ * state after the last good sub-step); the last sub-step's results give out. Returns the
+ * sub-step that failed in *failed (0: none). */
+STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input *in,
+                                    steer_output *out, int *failed, const int angle,
+                                    const int kingpin)
+{
+	const int n = in->n;
+	eps_state st;
+	eps_result r, r_unread;
+	eps_load(s, &st);
+	int rc = CORE_OK, k;
+	for (k = 1; k < n && rc == CORE_OK; k++)
+		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin);
+	if (rc == CORE_OK)
+		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin);
+	k--; /* the last sub-step run */
+	eps_store(s, &st);
+	if (CORE_NEVER(rc != CORE_OK)) {
+		s->steps += k - 1;
+		*failed = k;
+		return rc;
+	}
+	s->steps += k;
+	*failed = 0;
+	eps_output(s, &st, &r, out);
+	return CORE_OK;
+}
+
+/* Built twice: for AVX2 (the lanes are one register) and for the baseline x86-64 (two SSE2
+ * registers), chosen once at load time (GCC ifunc); the same bits either way. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define EPS_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define EPS_CLONES
+#endif
+
+EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *in,
+                                  steer_output *out, int *failed)
+{
+	const int angle = s->fast.mode == STEER_DRIVE_ANGLE;
+	if (s->fast.feedback == STEER_FEEDBACK_KINGPIN)
+		return angle ? eps_substeps(s, in, out, failed, 1, 1)
+		             : eps_substeps(s, in, out, failed, 0, 1);
+	return angle ? eps_substeps(s, in, out, failed, 1, 0)
+	             : eps_substeps(s, in, out, failed, 0, 0);
 }

@@ -1,52 +1,8 @@
 /*
- * EPS control logic (seed 001 §2.2-2.6): the motor torque is the sum of four functions,
- *
- *     Teps = Tpa + Tar + Tad + Tfc                                   seed 001 eq. 14
- *     Tpa  = gain_pa * f(C(s) T_TAS, v)                              seed 001 eq. 15
- *     Tar  = [f(theta_s, v) - dtheta_s] * Gar * f(|T_TAS|)           seed 001 eq. 16
- *     Tad  = gain_ad * f(dtheta_s) * s(v)                            seed 001 §2.5
- *     Tfc  = gain_fc * F_LuGre(dtheta_s)                             seed 001 §2.6, eq. 1
- *
- * with theta_s, dtheta_s, T_TAS from the torque-and-angle sensor (eqs. 12-13, chosen by the
- * caller for the layout) and v the vehicle speed. All torques at the pinion, positive left.
- *
- * Eq. 16 as printed reads f(theta_S, dtheta_s) for the target return rate; the text says the
- * table is "a function of the steering angle and vehicle velocity", which is used here.
- * The friction compensation runs its own LuGre model on the measured rate (it cannot see
- * the rack load, §2.6) and adds a share gain_fc < 1 of that friction in the direction of
- * motion. The sum is limited to +-max_torque_nm (the motor's capacity).
- *
- * The stability compensator C(s) (not in seed 001, whose eq. 15 feeds the raw TAS torque to
- * the boost table). The boost gradient G = dTpa/dT_TAS multiplies the torsion-bar stiffness
- * seen by the pinion, rack and motor (DOF 3): at G = 4 (3 N*m, 80 km/h) that mode sits at
- * 23 Hz with only the rack's and the bar's viscous damping (damping ratio 1 %). Its loop,
- * L(s) = G ktb / (J3 s^2 + (D3 + Dtb) s + ktb + k_load), crosses over at the mode with
- * about 1.3 deg of phase margin, so every fast change of the TAS torque rings it: a 22 Hz
- * buzz in a weave. Production EPS controllers stabilise the speed-dependent assist with a
- * stability (phase) compensator on the torque signal ahead of the boost curve, tuned so it
- * leaves the intended steering feel (SAE 2025-01-8750, "A stability compensator design
- * method to preserve the intended steering feel of electric power steering systems";
- * Chabaan & Wang, "Control of electrical power assist systems: H-infinity design, torque
- * estimation and structural stability", JSAE Review 22 (2001) 435-444; Harrer & Pfeffer,
- * Steering Handbook, Springer 2017, the EPS control functions; seed 001 ref. [11]). The
- * simplest such compensator, used here, is a lead-lag:
- *
- *     C(s) = (1 + s lead) / (1 + s lag) = 1 + (lead - lag) s / (1 + s lag)
- *
- * written as the TAS torque plus (lead - lag) times its rate through a first-order lag, so
- * lead = lag (0 and 0, the neutral values) leaves the TAS torque exactly. Discretised by
- * backward Euler at dt_s: r_k = lag / (lag + dt) r_{k-1} + (T_k - T_{k-1}) / (lag + dt).
- * At the weave's 0.5 Hz the lead changes the torque fed to the table by (lead - lag) dT/dt,
- * about 1 %; at the 22 Hz mode it adds the damping G ktb (lead - lag) across the torsion bar.
- *
- * The lead branch reads the torsion bar's torque ktb (theta2 - theta3), the stock TAS, in
- * both layouts: it is the stock controller's stabilisation of the pinion mode, tuned to the
- * torsion bar, and the stock sensor stays in the pinion when a sensor is added after the
- * wheel (seed 001 §1). Fed instead from the added sensor (16 times stiffer in series with the
- * column), the same lead would put G ktbn (lead - lag), tens of N m s/rad, between wheel and
- * column and move the EPS-on resonance by 30 %, which seed 001 §4 (Fig. 13) does not see.
+ * EPS control logic (seed 001 §2.2-2.6, eps_control.h): the EPS tables at the vehicle
+ * speed, once per speed.
  */
-#include "steer_private.h"
+#include "eps_control.h"
 
 #include <math.h>
 
@@ -67,45 +23,4 @@ void steer_eps_speed_parts(steer_system *s, double speed_m_s)
 	        d->active_damping.gain * core_lut1_eval(&d->active_damping.speed_scale, speed_m_s);
 	s->ctl_speed_m_s = speed_m_s;
 	s->ctl_speed_ok = !isnan(speed_m_s);
-}
-
-double steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm,
-                         double tbar_nm, steer_eps_ctl_state *st)
-{
-	const steer_def *d = &s->def;
-	steer_fast *f = &s->fast;
-	const unsigned on = f->on;
-	double t = 0.0;
-	double tas_pa = tas_nm; /* the TAS torque the boost table sees */
-	st->comp_tas_prev_nm = s->comp_tas_prev_nm;
-	st->comp_rate_nm_s = s->comp_rate_nm_s;
-	st->z_comp = s->fr_comp.z;
-	if (on & STEER_ON_COMP) {
-		st->comp_rate_nm_s =
-		        s->comp_a * s->comp_rate_nm_s + s->comp_b * (tbar_nm - s->comp_tas_prev_nm);
-		st->comp_tas_prev_nm = tbar_nm;
-		if (on & STEER_ON_COMP_LEAD)
-			tas_pa = tas_nm + s->comp_c * st->comp_rate_nm_s; /* C(s) T_TAS, see top */
-	}
-	if (on & STEER_ON_ASSIST)
-		t += steer_table2_eval(&f->boost, &d->assist.boost_nm, tas_pa); /* eq. 15 */
-	if (on & STEER_ON_RETURN) {
-		double target = steer_table2_eval(&f->ret, &d->active_return.target_rad_s, theta_s);
-		t += (target - rate_s) * d->active_return.gain_nm_s_rad *
-		     steer_table_eval(&f->fade, fabs(tas_nm)); /* eq. 16 */
-	}
-	if (on & STEER_ON_ADAMP)
-		t += steer_table_eval(&f->damping, rate_s) * f->damping_scale;
-	if (on & STEER_ON_FCOMP) {
-		const steer_lugre_out o =
-		        steer_lugre_fast(&s->fr_comp, s->fr_comp.z, rate_s, d->dt_s);
-		t += d->friction_comp.gain * o.f;
-		st->z_comp = o.z;
-	}
-	const double lim = d->motor.max_torque_nm;
-	if (t > lim)
-		t = lim;
-	else if (t < -lim)
-		t = -lim;
-	return t;
 }

@@ -27,6 +27,7 @@
 #include "steer_private.h"
 
 #include <math.h>
+#include <string.h>
 
 void steer_hps_derive(steer_system *s)
 {
@@ -147,5 +148,38 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 	out->kingpin_torque_nm = ws.kingpin_nm;
 	out->column_twist_rad = twist;
 	out->rack_force_n = f_rack;
+	return CORE_OK;
+}
+
+/* steer_substeps for the hydraulic steering (steering.c checked what is held): sub-step k
+ * of n as steer_substep with the angle a0 + (a1 - a0) k / n and the rack force plus the end
+ * stops' push from the rack at the start of the sub-step. */
+int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
+                       int *failed)
+{
+	const int angle = s->fast.mode == STEER_DRIVE_ANGLE;
+	const int rack_feedback = s->fast.feedback == STEER_FEEDBACK_RACK_FORCE;
+	const int n = in->n;
+	const double a0 = in->sw_angle0_rad, a1 = in->sw_angle1_rad;
+	steer_input si;
+	memset(&si, 0, sizeof si);
+	si.sw_rate_rad_s = in->sw_rate_rad_s;
+	si.driver_torque_nm = in->driver_torque_nm;
+	for (int k = 1; k <= n; k++) {
+		si.sw_angle_rad = a0 + (a1 - a0) * (double)k / (double)n;
+		if (rack_feedback)
+			si.rack_force_n =
+			        in->rack_force_n + steer_rack_stop_force(in, s->q[2], s->qd[2]);
+		int rc = CORE_EINVAL;
+		if (CORE_ALWAYS(!(angle && !isfinite(si.sw_angle_rad)) &&
+		                isfinite(si.rack_force_n)))
+			rc = steer_hps_step(s, &si, out);
+		if (CORE_NEVER(rc != CORE_OK)) {
+			*failed = k;
+			return rc;
+		}
+		s->steps++;
+	}
+	*failed = 0;
 	return CORE_OK;
 }

@@ -321,6 +321,13 @@ static inline int steer_all_finite10(double a, double b, double c, double d, dou
 	return s == 0.0;
 }
 
+/* the same for six */
+static inline int steer_all_finite6(double a, double b, double c, double d, double e, double f)
+{
+	const double s = ((a - a) + (b - b)) + ((c - c) + (d - d)) + ((e - e) + (f - f));
+	return s == 0.0;
+}
+
 static inline void steer_lugre_fast_derive(steer_lugre *l, double dt_s)
 {
 	l->s0_dt = l->sigma0 * dt_s;
@@ -401,14 +408,6 @@ static inline double steer_road_feedback(const steer_system *s, const steer_inpu
 	return ws->rack_force_n;
 }
 
-/* eps_control.c: Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion; tas_nm from
- * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator.
- * The controller's state after the step goes to *st (committed by the caller). */
-typedef struct steer_eps_ctl_state {
-	double comp_tas_prev_nm, comp_rate_nm_s, z_comp;
-} steer_eps_ctl_state;
-double steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm,
-                         double tbar_nm, steer_eps_ctl_state *st);
 /* the EPS tables at a speed (steer_prepare) */
 void steer_eps_speed_parts(steer_system *s, double speed_m_s);
 
@@ -417,5 +416,21 @@ void steer_eps_derive(steer_system *s);
 int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out);
 void steer_hps_derive(steer_system *s);
 int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out);
+/* steer_substeps for each kind (steering.c checks what is held first) */
+int steer_eps_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
+                       int *failed);
+int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
+                       int *failed);
+
+/* The rack's end stops of steer_substeps_input at the rack's travel x and speed v. */
+static inline double steer_rack_stop_force(const steer_substeps_input *in, double x, double v)
+{
+	const double xm = in->stop_travel_m;
+	if (x > xm)
+		return -in->stop_stiffness_n_m * (x - xm) - in->stop_damping_n_s_m * v;
+	if (x < -xm)
+		return -in->stop_stiffness_n_m * (x + xm) - in->stop_damping_n_s_m * v;
+	return 0.0;
+}
 
 #endif

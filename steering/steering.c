@@ -5,7 +5,7 @@
  * whose comments give the source or reasoning of every value; the tests check that loading
  * each asset gives exactly its default.
  */
-#include "steer_private.h"
+#include "steer_lanes.h"
 
 #include <math.h>
 #include <string.h>
@@ -411,6 +411,11 @@ void steer_fast_flags(steer_system *s)
 #undef ON_IF
 	s->fast.on = on;
 	s->fast.term_off = s->term_off;
+	/* the EPS sub-step's four LuGre elements (steer_lanes.h) */
+	const steer_lugre *const el[4] = {&s->fr_col, &s->fr_tb, &s->fr_rack, &s->fr_comp};
+	const int el_on[4] = {(on & STEER_ON_COL_FR) != 0, (on & STEER_ON_TB_FR) != 0,
+	                      (on & STEER_ON_RACK_FR) != 0, (on & STEER_ON_FCOMP) != 0};
+	steer_lanes_derive(&s->fast.lanes, el, el_on);
 }
 
 /* The sub-step's constants and fixed tables, after the kind's derive function. */
@@ -521,6 +526,32 @@ int steer_substep(steer_system *s, const steer_input *in, steer_output *out)
 		return CORE_ENUM;
 	}
 	s->steps++;
+	return CORE_OK;
+}
+
+int steer_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
+                   int *failed_substep)
+{
+	const steer_fast *f = &s->fast;
+	*failed_substep = 1;
+	if (CORE_NEVER(!f->prepared || in->n < 1)) {
+		zero_output(out);
+		return CORE_EINVAL;
+	}
+	/* the held inputs: steer_substep checks them at every sub-step, so a bad one fails
+	 * the first */
+	const int bad = f->mode == STEER_DRIVE_ANGLE ? !isfinite(in->sw_rate_rad_s)
+	                                             : !isfinite(in->driver_torque_nm);
+	if (CORE_NEVER(bad)) {
+		zero_output(out);
+		return CORE_EINVAL;
+	}
+	const int rc = s->def.kind == STEER_EPS ? steer_eps_substeps(s, in, out, failed_substep)
+	                                        : steer_hps_substeps(s, in, out, failed_substep);
+	if (CORE_NEVER(rc != CORE_OK)) {
+		zero_output(out);
+		return rc;
+	}
 	return CORE_OK;
 }
 

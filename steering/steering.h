@@ -266,6 +266,15 @@ typedef struct steer_table2 {
 	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
 } steer_table2;
 
+/* The constants of the EPS sub-step's four LuGre elements (column, torsion bar, rack,
+ * friction compensation), lane by lane (steering/steer_lanes.h). */
+typedef struct steer_lugre4 {
+	double vs_inv[4], x2_fc[4], fc[4], fs[4], load_coeff[4];
+	double s0_inv[4], s0_dt[4], sigma0[4], s1_dt[4], sigma2[4];
+	long long on[4]; /* -1: the lane's term is evaluated (fast.on) */
+	int libm;        /* a lane in use may need exp() beyond -700 (steer_lanes.h) */
+} steer_lugre4;
+
 /* What the sub-step needs, formed once: from the def and the terms at init
  * (steer_init, steer_set_terms_off), and from the inputs held over a vehicle step
  * (steer_prepare). */
@@ -277,6 +286,7 @@ typedef struct steer_fast {
 	double c_rack;             /* rack damping at the rack DOF: EPS Drack tau^2, hydraulic Br */
 	steer_table fade, damping; /* EPS: active-return fade, active-damping torque */
 	steer_table boost_twist;   /* hydraulic: boost force of the twist, times the gain */
+	steer_lugre4 lanes;        /* EPS: the four LuGre elements of a sub-step */
 	/* held over the sub-steps (steer_prepare) */
 	int prepared;
 	steer_drive mode;
@@ -370,6 +380,31 @@ int steer_step(steer_system *s, const steer_input *in, steer_output *out);
  * inputs. */
 int steer_prepare(steer_system *s, const steer_input *in);
 int steer_substep(steer_system *s, const steer_input *in, steer_output *out);
+
+/* A vehicle step's n sub-steps in one call, after steer_prepare (what it holds as there):
+ * sub-step k = 1..n drives the wheel to sw_angle0 + (sw_angle1 - sw_angle0) k / n at the
+ * held sw_rate_rad_s (angle drive), or applies the held driver torque (torque drive); with
+ * rack-force feedback the rack force is rack_force_n plus the rack's end stops in the
+ * housing, a spring-damper beyond +-stop_travel_m evaluated from the rack at the start of
+ * each sub-step,
+ *
+ *     F_stop = -stop_stiffness (y -+ stop_travel) - stop_damping ydot   for |y| > travel
+ *
+ * (0 inside; stop_travel_m = INFINITY: no stops). The same bits as steer_substep at each
+ * sub-step with those inputs (tests/test_steering_fastpath.c), with out the last
+ * sub-step's output. Errors as steer_substep: the state is the one after the last good
+ * sub-step, *failed_substep names the failing one (1..n; 0 when all went well), out is
+ * zero; CORE_EINVAL also for n < 1. */
+typedef struct steer_substeps_input {
+	int n;                               /* sub-steps, >= 1 */
+	double sw_angle0_rad, sw_angle1_rad; /* STEER_DRIVE_ANGLE: before and after the n */
+	double sw_rate_rad_s;                /* STEER_DRIVE_ANGLE, held */
+	double driver_torque_nm;             /* STEER_DRIVE_TORQUE, held */
+	double rack_force_n;                 /* STEER_FEEDBACK_RACK_FORCE, held */
+	double stop_travel_m, stop_stiffness_n_m, stop_damping_n_s_m; /* the end stops */
+} steer_substeps_input;
+int steer_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
+                   int *failed_substep);
 
 /* The effect library entries of the steering subsystem (offsets into steer_def). */
 const core_effect *steer_effects(int *n);

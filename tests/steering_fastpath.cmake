@@ -2,7 +2,8 @@
 # parts in steering/eps_control.c) against their reference formulas, bit for bit; the
 # sub-step's own forms (steering/steer_private.h: exp, sin/cos, prepared tables, LuGre)
 # against libm, core/lut.c and lugre.c within stated bounds; steer_prepare + steer_substep
-# against steer_step, bit for bit.
+# against steer_step, bit for bit; the EPS sub-step's LuGre lanes (steering/steer_lanes.h)
+# against the scalar LuGre, and steer_substeps against n steer_substep calls, bit for bit.
 steerlab_add_test_program(test_steering_fastpath
 	SOURCES test_steering_fastpath.c
 	LIBS steerlab_steering steerlab_core
@@ -17,4 +18,6 @@ steerlab_add_test_program(test_steering_fastpath
 		prepared_tables_match_lut
 		lugre_fast_matches_step
 		prepared_substeps_match_step
+		lugre_lanes_match_scalar
+		substeps_match_substep
 )

@@ -5,6 +5,7 @@
  * exp() at every call. A difference in a single bit fails.
  */
 #include "lut.h"
+#include "steer_lanes.h"
 #include "steer_private.h"
 #include "steering.h"
 #include "test.h"
@@ -591,6 +592,324 @@ static int prepared_substeps_match_step(void)
 	return 0;
 }
 
+/* A LuGre element of the fr table, at dt, with its sub-step constants. */
+static void fr_element(steer_lugre *l, const double *p, double dt)
+{
+	if (p[6] != 0.0) {
+		steer_rack_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
+		steer_lugre_init_rack(l, &d);
+	} else {
+		steer_rot_friction_def d = {p[0], p[1], p[2], p[3], p[4], p[5]};
+		steer_lugre_init_rot(l, &d);
+	}
+	steer_lugre_fast_derive(l, dt);
+}
+
+/* The four lanes (steer_lugre_fast4) against steer_lugre_fast, and the rack's lane with its
+ * load against steer_lugre_fast_load, bit for bit: every element of the fr table in every
+ * lane, terms on and off, velocities from rest to far beyond the Stribeck range (the exp()
+ * fallback of an Fc = 0 element included), loads of either sign, bristles anywhere within
+ * and beyond their limit; a NaN velocity gives a NaN force in both. */
+static int lugre_lanes_match_scalar(void)
+{
+	const double dt = 1e-4;
+	const size_t nfr = sizeof fr / sizeof fr[0];
+	long long checked = 0, libm_lanes = 0;
+	for (int trial = 0; trial < 4000; trial++) {
+		steer_lugre el[4];
+		const steer_lugre *elp[4];
+		int on[4];
+		for (int i = 0; i < 4; i++) {
+			size_t c = (size_t)(trial * 4 + i * 7) % nfr;
+			if (i == STEER_LANE_RACK && trial % 2)
+				c = 2; /* the rack's own element, with load dependence */
+			fr_element(&el[i], fr[c], dt);
+			elp[i] = &el[i];
+			on[i] = (trial >> i) % 5 != 0;
+		}
+		steer_lugre4 lanes;
+		steer_lanes_derive(&lanes, elp, on);
+		libm_lanes += lanes.libm;
+		for (int k = 0; k < 25; k++) {
+			double v[4], z0[4];
+			for (int i = 0; i < 4; i++) {
+				const double vs = 1.0 / el[i].vs_inv;
+				const double span = k < 8 ? 3.0 : k < 16 ? 30.0 : 1000.0;
+				v[i] = k % 11 == 3 ? 0.0 : (2.0 * rnd() - 1.0) * span * vs;
+				if (k == 24) /* x^2 = 723.6: exp() for an element with Fc = 0 */
+					v[i] = (trial % 2 ? 26.9 : -26.9) * vs;
+				const double zmax = fmax(el[i].fc, el[i].fs) * el[i].s0_inv;
+				z0[i] = (2.4 * rnd() - 1.2) * zmax;
+			}
+			const double load = k % 4 == 0 ? 0.0 : 8000.0 * (rnd() - 0.5);
+			steer_v4 z = {z0[0], z0[1], z0[2], z0[3]};
+			const steer_v4 f = steer_lugre_fast4(
+			        &lanes, &z, (steer_v4){v[0], v[1], v[2], v[3]}, load, dt);
+			for (int i = 0; i < 4; i++) {
+				double rf = 0.0, rz = z0[i];
+				if (on[i]) {
+					const steer_lugre_out o =
+					        i == STEER_LANE_RACK
+					                ? steer_lugre_fast_load(&el[i], z0[i], v[i],
+					                                        load, dt)
+					                : steer_lugre_fast(&el[i], z0[i], v[i], dt);
+					rf = o.f;
+					rz = o.z;
+				}
+				if (!same_bits(f[i], rf) || !same_bits(z[i], rz)) {
+					printf("trial %d step %d lane %d v %.17g: F %.17g vs "
+					       "%.17g, z "
+					       "%.17g vs %.17g\n",
+					       trial, k, i, v[i], f[i], rf, z[i], rz);
+					ENSURE(0);
+				}
+				checked++;
+			}
+		}
+	}
+	ENSURE(libm_lanes > 0); /* the Fc = 0 elements took the exp() fallback */
+	/* NaN in, NaN out */
+	steer_lugre el[4];
+	const steer_lugre *elp[4] = {&el[0], &el[1], &el[2], &el[3]};
+	const int on[4] = {1, 1, 1, 1};
+	for (int i = 0; i < 4; i++)
+		fr_element(&el[i], fr[i], dt);
+	steer_lugre4 lanes;
+	steer_lanes_derive(&lanes, elp, on);
+	steer_v4 z = {0.0, 0.0, 0.0, 0.0};
+	const steer_v4 f = steer_lugre_fast4(&lanes, &z, (steer_v4){NAN, 0.1, NAN, 0.1}, 10.0, dt);
+	ENSURE(isnan(f[0]) && isnan(f[2]) && !isnan(f[1]) && !isnan(f[3]));
+	printf("%lld lane results, all the scalar form's bits\n", checked);
+	return 0;
+}
+
+/* The rack's end stops as the vehicle had them per sub-step (vehicle.c before
+ * steer_substeps), from the last output. */
+static double stop_from_output(const steer_substeps_input *ss, const steer_output *o)
+{
+	const double k = ss->stop_stiffness_n_m, c = ss->stop_damping_n_s_m;
+	double x = o->rack_pos_m, xm = ss->stop_travel_m;
+	if (x > xm)
+		return -k * (x - xm) - c * o->rack_vel_m_s;
+	if (x < -xm)
+		return -k * (x + xm) - c * o->rack_vel_m_s;
+	return 0.0;
+}
+
+/* The fields of the state a sub-step steps. */
+static int same_state(const steer_system *a, const steer_system *b)
+{
+	const double va[] = {a->q[0],
+	                     a->q[1],
+	                     a->q[2],
+	                     a->qd[0],
+	                     a->qd[1],
+	                     a->qd[2],
+	                     a->delta_rad,
+	                     a->delta_rate_rad_s,
+	                     a->prev_sw_rate_rad_s,
+	                     a->comp_tas_prev_nm,
+	                     a->comp_rate_nm_s,
+	                     a->fr_col.z,
+	                     a->fr_tb.z,
+	                     a->fr_rack.z,
+	                     a->fr_kp.z,
+	                     a->fr_comp.z};
+	const double vb[] = {b->q[0],
+	                     b->q[1],
+	                     b->q[2],
+	                     b->qd[0],
+	                     b->qd[1],
+	                     b->qd[2],
+	                     b->delta_rad,
+	                     b->delta_rate_rad_s,
+	                     b->prev_sw_rate_rad_s,
+	                     b->comp_tas_prev_nm,
+	                     b->comp_rate_nm_s,
+	                     b->fr_col.z,
+	                     b->fr_tb.z,
+	                     b->fr_rack.z,
+	                     b->fr_kp.z,
+	                     b->fr_comp.z};
+	for (size_t i = 0; i < sizeof va / sizeof va[0]; i++)
+		if (!same_bits(va[i], vb[i]))
+			return 0;
+	return a->delta_valid == b->delta_valid && a->steps == b->steps;
+}
+
+/* From rest, a rack pushed into an end stop of infinite stiffness: the rack force goes
+ * infinite at the sub-step the rack passes the stop, in the middle of a call; steer_substeps
+ * and steer_substep refuse the same sub-step and keep the same state. The sub-step that
+ * failed; -1 when the two differ. */
+static int step_late_failure(steer_system *a, steer_system *b, const steer_input *in0,
+                             const steer_substeps_input *ss0)
+{
+	steer_input in = *in0;
+	steer_substeps_input ss = *ss0;
+	ss.sw_angle0_rad = ss.sw_angle1_rad = 0.0;
+	ss.sw_rate_rad_s = ss.driver_torque_nm = 0.0;
+	ss.rack_force_n = in.rack_force_n = 3000.0;
+	ss.stop_travel_m = 2e-6;
+	ss.stop_stiffness_n_m = INFINITY;
+	in.sw_angle_rad = in.sw_rate_rad_s = in.driver_torque_nm = 0.0;
+	steer_reset(a);
+	steer_reset(b);
+	steer_output oa, ob;
+	memset(&ob, 0, sizeof ob);
+	for (int call = 0; call < 50; call++) {
+		if (steer_prepare(a, &in) != CORE_OK || steer_prepare(b, &in) != CORE_OK)
+			return -1;
+		int failed = 0, rb = CORE_OK, at = 0;
+		const int rc = steer_substeps(a, &ss, &oa, &failed);
+		steer_input sb = in;
+		for (int j = 1; j <= ss.n && rb == CORE_OK; j++) {
+			sb.rack_force_n = ss.rack_force_n + stop_from_output(&ss, &ob);
+			rb = steer_substep(b, &sb, &ob);
+			at = j;
+		}
+		if (rc != rb || !same_state(a, b))
+			return -1;
+		if (rc != CORE_OK)
+			return rc == CORE_EINVAL && failed == at ? failed : -1;
+	}
+	return 0;
+}
+
+/* steer_substeps (n sub-steps in one call) is n steer_substep calls, bit for bit, in the
+ * state and the last output: both kinds and layouts, the Cardan joints, both drives, both
+ * feedbacks, every effect on, the rack driven into its end stops; and a failure names the
+ * same sub-step and leaves the same state. */
+static int substeps_match_substep(void)
+{
+	steer_def defs[4] = {steer_default_def(STEER_EPS), steer_default_def(STEER_EPS),
+	                     steer_default_def(STEER_HYDRAULIC), steer_default_def(STEER_EPS)};
+	defs[1].layout = STEER_LAYOUT_ADDED_SENSOR;
+	defs[0].column.cardan.ratio_amplitude = 0.03;
+	defs[3].column.friction.coulomb_nm = 0.0; /* a lane with exp() beyond -700 */
+	static steer_system a, b;
+	int stopped = 0, failures = 0, late = 0;
+	for (int k = 0; k < 4; k++)
+		for (int mode = 0; mode < 2; mode++)
+			for (int fb = 0; fb < 2; fb++) {
+				steer_init(&a, &defs[k]);
+				steer_init(&b, &defs[k]);
+				const int n = k == 1 ? 7 : 10;
+				steer_input in;
+				memset(&in, 0, sizeof in);
+				in.mode = (steer_drive)mode;
+				in.feedback = (steer_feedback)fb;
+				steer_output oa, ob;
+				memset(&oa, 0, sizeof oa);
+				memset(&ob, 0, sizeof ob);
+				steer_substeps_input ss = {.n = n,
+				                           .stop_travel_m = 0.004,
+				                           .stop_stiffness_n_m = 5e4,
+				                           .stop_damping_n_s_m = 3e3};
+				double a_prev = 0.0, rmax = 0.0;
+				for (int step = 0; step < 2000; step++) {
+					const double t = step * 1e-3;
+					in.speed_m_s = 22.0 + 8.0 * sin(0.9 * t);
+					in.fz_n[0] = 4200.0 + 300.0 * sin(3.0 * t);
+					in.fz_n[1] = 3900.0;
+					in.fy_n[0] = in.fy_n[1] = 1500.0 * sin(2.0 * t);
+					in.mz_nm[0] = in.mz_nm[1] = -30.0 * sin(2.0 * t);
+					in.driver_torque_nm = 4.0 * sin(2.0 * CORE_PI * 0.7 * t);
+					const double a1 = 0.9 * sin(2.0 * CORE_PI * 0.5 * t);
+					in.sw_rate_rad_s = (a1 - a_prev) / 1e-3;
+					in.rack_force_n = -20000.0 * ob.rack_pos_m + 50.0 * sin(t);
+					ENSURE(steer_prepare(&a, &in) == CORE_OK);
+					ENSURE(steer_prepare(&b, &in) == CORE_OK);
+					ss.sw_angle0_rad = a_prev;
+					ss.sw_angle1_rad = a1;
+					ss.sw_rate_rad_s = in.sw_rate_rad_s;
+					ss.driver_torque_nm = in.driver_torque_nm;
+					ss.rack_force_n = in.rack_force_n;
+					int failed = -1;
+					ENSURE(steer_substeps(&a, &ss, &oa, &failed) == CORE_OK &&
+					       failed == 0);
+					steer_input sb = in;
+					const double base = in.rack_force_n;
+					for (int j = 1; j <= n; j++) {
+						sb.sw_angle_rad = a_prev + (a1 - a_prev) *
+						                                   (double)j /
+						                                   (double)n;
+						if (fb == STEER_FEEDBACK_RACK_FORCE)
+							sb.rack_force_n =
+							        base + stop_from_output(&ss, &ob);
+						ENSURE(steer_substep(&b, &sb, &ob) == CORE_OK);
+					}
+					if (memcmp(&oa, &ob, sizeof oa) || !same_state(&a, &b)) {
+						printf("def %d mode %d feedback %d step %d "
+						       "differs\n",
+						       k, mode, fb, step);
+						ENSURE(0);
+					}
+					a_prev = a1;
+					rmax = fmax(rmax, fabs(oa.rack_pos_m));
+				}
+				ENSURE(rmax > 1e-3);
+				if (fb == STEER_FEEDBACK_RACK_FORCE && rmax > ss.stop_travel_m)
+					stopped++;
+				/* a failure: an angle, a torque or a force that overflows within
+				 * the step (the angle at its second sub-step) */
+				ss.rack_force_n = 1e306;
+				ss.driver_torque_nm = 1e306;
+				ss.sw_angle0_rad = 0.0;
+				ss.sw_angle1_rad = 1e308;
+				if (fb == STEER_FEEDBACK_RACK_FORCE) {
+					const int at = step_late_failure(&a, &b, &in, &ss);
+					ENSURE(at >= 0);
+					late += at > 1;
+				}
+				int failed = 0;
+				const int rc = steer_substeps(&a, &ss, &oa, &failed);
+				int rb = CORE_OK, fb_at = 0;
+				steer_input sb = in;
+				sb.driver_torque_nm = 1e306;
+				for (int j = 1; j <= n && rb == CORE_OK; j++) {
+					sb.sw_angle_rad = ss.sw_angle0_rad +
+					                  (ss.sw_angle1_rad - ss.sw_angle0_rad) *
+					                          (double)j / (double)n;
+					if (fb == STEER_FEEDBACK_RACK_FORCE)
+						sb.rack_force_n =
+						        1e306 + stop_from_output(&ss, &ob);
+					rb = steer_substep(&b, &sb, &ob);
+					fb_at = j;
+				}
+				ENSURE(rc == rb && same_state(&a, &b));
+				if (rc != CORE_OK) {
+					ENSURE(failed == fb_at && oa.sw_torque_nm == 0.0);
+					failures++;
+				} else
+					ENSURE(failed == 0 && !memcmp(&oa, &ob, sizeof oa));
+			}
+	printf("%d runs into the end stops, %d failures at the same sub-step (%d after the "
+	       "first)\n",
+	       stopped, failures, late);
+	/* the end stops and the failures took part */
+	ENSURE(stopped >= 4 && failures >= 8 && late >= 4);
+	/* refused: before any prepare, n < 1, a held input not finite (sub-step 1) */
+	steer_init(&a, &defs[0]);
+	steer_substeps_input ss = {.n = 10, .stop_travel_m = INFINITY};
+	steer_output o;
+	int failed = 0;
+	ENSURE(steer_substeps(&a, &ss, &o, &failed) == CORE_EINVAL && failed == 1);
+	steer_input in = {.mode = STEER_DRIVE_ANGLE, .feedback = STEER_FEEDBACK_RACK_FORCE};
+	ENSURE(steer_prepare(&a, &in) == CORE_OK);
+	ss.n = 0;
+	ENSURE(steer_substeps(&a, &ss, &o, &failed) == CORE_EINVAL && failed == 1);
+	ss.n = 10;
+	ss.sw_rate_rad_s = NAN;
+	ENSURE(steer_substeps(&a, &ss, &o, &failed) == CORE_EINVAL && failed == 1);
+	ss.sw_rate_rad_s = 0.0;
+	ss.sw_angle1_rad = INFINITY;
+	ENSURE(steer_substeps(&a, &ss, &o, &failed) == CORE_EINVAL && failed == 1 &&
+	       o.sw_torque_nm == 0.0 && a.steps == 0);
+	ss.sw_angle1_rad = 0.1;
+	ENSURE(steer_substeps(&a, &ss, &o, &failed) == CORE_OK && failed == 0 && a.steps == 10);
+	return 0;
+}
+
 static const test_case cases[] = {
         {"lut1_matches_bisection", lut1_matches_bisection},
         {"lut2_matches_bisection", lut2_matches_bisection},
@@ -602,5 +921,7 @@ static const test_case cases[] = {
         {"prepared_tables_match_lut", prepared_tables_match_lut},
         {"lugre_fast_matches_step", lugre_fast_matches_step},
         {"prepared_substeps_match_step", prepared_substeps_match_step},
+        {"lugre_lanes_match_scalar", lugre_lanes_match_scalar},
+        {"substeps_match_substep", substeps_match_substep},
 };
 TEST_MAIN(cases)

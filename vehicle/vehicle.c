@@ -399,17 +399,13 @@ static void read_state(veh *v)
 
 /* The rack's end stops in the housing: a stiff spring-damper beyond
  * +-rack_travel_max_m (lock), so a driver torque cannot wind the steering past
- * it. Evaluated at every steering sub-step (10 kHz) from the steering's own
- * rack. */
-static double rack_stop_force(const veh_def *d, const steer_output *so)
+ * it. Evaluated by the steering at every sub-step (10 kHz) from its own rack
+ * (steer_substeps). */
+static void rack_stops(const veh_def *d, steer_substeps_input *ss)
 {
-	const double k = 5e4, c = 3e3; /* N/m, N s/m */
-	double x = so->rack_pos_m, xm = d->rack_travel_max_m;
-	if (x > xm)
-		return -k * (x - xm) - c * so->rack_vel_m_s;
-	if (x < -xm)
-		return -k * (x + xm) - c * so->rack_vel_m_s;
-	return 0.0;
+	ss->stop_travel_m = d->rack_travel_max_m;
+	ss->stop_stiffness_n_m = 5e4;
+	ss->stop_damping_n_s_m = 3e3;
 }
 
 static const char *const wheel_name[4] = {"fl", "fr", "rl", "rr"};
@@ -567,22 +563,26 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 		v->prev_angle_cmd = in->steer_angle_rad;
 		v->angle_cmd_valid = 1;
 	}
-	const double base_force = si.rack_force_n;
-	const int n = d->substeps;
 	const double a0 = v->prev_angle_cmd, a1 = in->steer_angle_rad;
 	si.sw_rate_rad_s = (a1 - a0) / dt;
 	/* what the sub-steps hold (speed, tyre loads, the rack DOF's inertia j[2]) is
-	 * formed once; then each sub-step reads the angle and the rack force */
+	 * formed once; then the n sub-steps run in one call, each at its share of the
+	 * angle and with the rack force plus the end stops */
 	if (steer_prepare(&v->steer, &si) != CORE_OK)
 		return fail(v, e, CORE_EINVAL, "steering system: speed or tyre loads not finite");
-	for (int k = 1; k <= n; k++) {
-		si.sw_angle_rad = a0 + (a1 - a0) * (double)k / (double)n;
-		if (si.feedback == STEER_FEEDBACK_RACK_FORCE)
-			si.rack_force_n = base_force + rack_stop_force(d, &v->so);
-		if (steer_substep(&v->steer, &si, &v->so) != CORE_OK)
-			return fail(v, e, CORE_ENUM,
-			            "steering system: a state went non-finite (sub-step %d)", k);
-	}
+	steer_substeps_input ss = {
+	        .n = d->substeps,
+	        .sw_angle0_rad = a0,
+	        .sw_angle1_rad = a1,
+	        .sw_rate_rad_s = si.sw_rate_rad_s,
+	        .driver_torque_nm = si.driver_torque_nm,
+	        .rack_force_n = si.rack_force_n,
+	};
+	rack_stops(d, &ss);
+	int bad_substep;
+	if (steer_substeps(&v->steer, &ss, &v->so, &bad_substep) != CORE_OK)
+		return fail(v, e, CORE_ENUM,
+		            "steering system: a state went non-finite (sub-step %d)", bad_substep);
 	v->prev_angle_cmd = a1;
 	/* 5: the rack drives the multibody */
 	veh_mb_set_rack(v->mb, v->so.rack_pos_m, v->so.rack_vel_m_s);

@@ -1,0 +1,158 @@
+/*
+ * The EPS sub-step's four LuGre elements in the lanes of one GCC vector (private to the
+ * steering files; eps.c and the fast-path test).
+ *
+ * The column (DOF 1), the torsion bar (DOF 2), the rack (DOF 3, with load dependence) and
+ * the friction compensation's own model (eps_control.c) each take one step of seed 001
+ * eqs. 1-2 from the state at the start of the sub-step: none depends on another's result,
+ * so the four run together, lane 0 to 3 in that order (STEER_LANE_*). Each lane does the
+ * arithmetic of steer_lugre_fast_g (steer_private.h) in its order, IEEE double, no
+ * contraction (-ffp-contract=off), so each lane gives that function's bits; the branches
+ * become selects:
+ *   - the load dependence: Fc and Fs of every lane grow by load_coeff |load|, with
+ *     load_coeff 0 outside the rack's lane, where the + 0 leaves Fc and Fs as they are (an
+ *     Fc or Fs of -0 becomes +0: g is then +-0 or the same positive value, so the same
+ *     branch and the same bits); a non-finite load makes every lane NaN, and the rack's
+ *     force with it, so the step fails its finite check in either form;
+ *   - g: Fc beyond x2_fc, else Fc + (Fs - Fc) e^(-x^2) with e^t by steer_exp_neg's
+ *     steps; 2^k is formed from the bits of the rounded t / ln 2 + 1.5 2^52, whose low bits
+ *     hold k exactly (|k| < 2^51). A lane where the scalar form would call libm (t below
+ *     -700) and uses g takes steer_exp_neg itself: the same bits. That needs x2_fc > 700,
+ *     which only an element with Fc = 0 or below DBL_MIN has (lugre.c); the lanes check
+ *     only then (steer_lugre4.libm). A NaN velocity gives a NaN force in both forms.
+ *   - g <= 0 (no bristles): z = 0, F = sigma2 v;
+ *   - a lane whose term is off (not in fast.on) gives F = +0 and keeps its z.
+ * test_steering_fastpath.c (lugre_lanes_match_scalar) holds the lanes against
+ * steer_lugre_fast / steer_lugre_fast_load bit for bit, edge cases included.
+ */
+#ifndef STEERLAB_STEER_LANES_H
+#define STEERLAB_STEER_LANES_H
+
+#include "steer_private.h"
+
+/* The vectors are passed between inlined helpers only; the ABI note about 32-byte
+ * vectors without AVX does not concern them. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+typedef double steer_v4 __attribute__((vector_size(32)));
+typedef long long steer_m4 __attribute__((vector_size(32)));
+typedef unsigned long long steer_u4 __attribute__((vector_size(32)));
+
+#define STEER_LANES_INLINE static inline __attribute__((always_inline))
+
+STEER_LANES_INLINE steer_v4 steer_v4_load(const double *p)
+{
+	steer_v4 v;
+	memcpy(&v, p, sizeof v);
+	return v;
+}
+
+STEER_LANES_INLINE steer_v4 steer_v4_splat(double a)
+{
+	return (steer_v4){a, a, a, a};
+}
+
+/* m ? a : b per lane (m: -1 or 0) */
+STEER_LANES_INLINE steer_v4 steer_v4_sel(steer_m4 m, steer_v4 a, steer_v4 b)
+{
+	return (steer_v4)(((steer_m4)a & m) | ((steer_m4)b & ~m));
+}
+
+STEER_LANES_INLINE steer_v4 steer_v4_abs(steer_v4 x)
+{
+	return (steer_v4)((steer_m4)x & 0x7fffffffffffffffLL);
+}
+
+/* steer_exp_neg per lane, for -700 <= t <= 0; other lanes get some value (the caller
+ * selects them away or replaces them) */
+STEER_LANES_INLINE steer_v4 steer_exp_neg4(steer_v4 t)
+{
+	const double shift = 0x1.8p52, inv_ln2 = 0x1.71547652b82fep0;
+	const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
+	const steer_v4 u = t * inv_ln2 + shift;
+	const steer_v4 kd = u - shift; /* the nearest integer */
+	const steer_v4 r = (t - kd * ln2_hi) - kd * ln2_lo;
+	steer_v4 p = steer_v4_splat(1.0 / 6227020800.0); /* 1/13! */
+	p = p * r + 1.0 / 479001600.0;                   /* 1/12! */
+	p = p * r + 1.0 / 39916800.0;                    /* 1/11! */
+	p = p * r + 1.0 / 3628800.0;                     /* 1/10! */
+	p = p * r + 1.0 / 362880.0;                      /* 1/9! */
+	p = p * r + 1.0 / 40320.0;                       /* 1/8! */
+	p = p * r + 1.0 / 5040.0;                        /* 1/7! */
+	p = p * r + 1.0 / 720.0;                         /* 1/6! */
+	p = p * r + 1.0 / 120.0;                         /* 1/5! */
+	p = p * r + 1.0 / 24.0;                          /* 1/4! */
+	p = p * r + 1.0 / 6.0;                           /* 1/3! */
+	p = p * r + 0.5;                                 /* 1/2! */
+	p = p * r + 1.0;
+	p = p * r + 1.0;
+	/* k from u's bits: u = 1.5 2^52 + k, one binade, a unit in the last place 1 */
+	const unsigned long long shift_bits = 0x4338000000000000ULL;
+	const steer_u4 k = (steer_u4)u - shift_bits;
+	const steer_v4 scale = (steer_v4)((k + 1023u) << 52); /* 2^k */
+	return p * scale;
+}
+
+enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
+
+/* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
+ * forces (+0 where off) and the bristles after the step in *z. */
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                              double load, double dt_s)
+{
+	const steer_v4 z0 = *z;
+	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
+	/* the load dependence: load_coeff is 0 outside the rack's lane (see top) */
+	const steer_v4 add = steer_v4_load(l->load_coeff) * fabs(load);
+	const steer_v4 fc = steer_v4_load(l->fc) + add, fs = steer_v4_load(l->fs) + add;
+	const steer_v4 x = v * vs_inv, x2 = x * x;
+	const steer_v4 t = -x2;
+	steer_v4 e = steer_exp_neg4(t);
+	const steer_m4 beyond = x2 > x2_fc;
+	if (l->libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
+		const steer_m4 libm = ~beyond & ~(t >= -700.0);
+		for (int i = 0; i < 4; i++)
+			if (libm[i])
+				e[i] = steer_exp_neg(t[i]);
+	}
+	const steer_v4 g = steer_v4_sel(beyond, fc, fc + (fs - fc) * e); /* seed 001 eq. 1 */
+	const steer_v4 zmax = g * steer_v4_load(l->s0_inv);              /* seed 001 eq. 2 */
+	steer_v4 zn = (z0 + v * dt_s) * g / (g + steer_v4_load(l->s0_dt) * steer_v4_abs(v));
+	zn = steer_v4_sel(zn > zmax, zmax, zn);
+	zn = steer_v4_sel(zn < -zmax, -zmax, zn);
+	const steer_v4 sigma2v = steer_v4_load(l->sigma2) * v;
+	steer_v4 f = steer_v4_load(l->sigma0) * zn + steer_v4_load(l->s1_dt) * (zn - z0) +
+	             sigma2v; /* seed 001 eq. 1 */
+	const steer_m4 bristles = g > 0.0;
+	zn = steer_v4_sel(bristles, zn, steer_v4_splat(0.0));
+	f = steer_v4_sel(bristles, f, sigma2v);
+	const steer_m4 on = (steer_m4)steer_v4_load((const double *)l->on);
+	*z = steer_v4_sel(on, zn, z0);
+	return steer_v4_sel(on, f, steer_v4_splat(0.0));
+}
+
+/* the lanes' constants from the elements (after steer_lugre_fast_derive) and their terms */
+static inline void steer_lanes_derive(steer_lugre4 *p, const steer_lugre *const el[4],
+                                      const int on[4])
+{
+	p->libm = 0;
+	for (int i = 0; i < 4; i++) {
+		const steer_lugre *l = el[i];
+		p->vs_inv[i] = l->vs_inv;
+		p->x2_fc[i] = l->x2_fc;
+		p->fc[i] = l->fc;
+		p->fs[i] = l->fs;
+		p->load_coeff[i] = i == STEER_LANE_RACK ? l->load_coeff : 0.0;
+		p->s0_inv[i] = l->s0_inv;
+		p->s0_dt[i] = l->s0_dt;
+		p->sigma0[i] = l->sigma0;
+		p->s1_dt[i] = l->s1_dt;
+		p->sigma2[i] = l->sigma2;
+		p->on[i] = on[i] ? -1 : 0;
+		/* x2_fc holds no exp() call beyond -700 (lugre.c: 746 at most) */
+		if (on[i] && !(l->x2_fc <= 700.0))
+			p->libm = 1;
+	}
+}
+
+#endif
