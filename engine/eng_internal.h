@@ -231,6 +231,9 @@ void eng_mls_destroy(eng_world *w);
 int eng_mls_finalize(eng_world *w, core_err *e);
 int eng_mls_step(eng_world *w, core_err *e);
 void eng_mls_springs(eng_world *w);
+/* An eng_body struct was written from outside the step (the star path
+ * reloads its lanes). */
+void eng_mls_state_changed(eng_world *w);
 int eng_mls_star_on(const eng_world *w);
 /* The Jacobian of constraint row `row` on the joint's body a (on_b = 0) or b,
  * as the last step formed it. */

@@ -127,6 +127,10 @@ struct eng_mls {
 	int row_node[ENG_MAX_ROWS], row_local[ENG_MAX_ROWS];
 	int row_x[ENG_MAX_ROWS]; /* each row's multiplier in the solve vector */
 	mls_star star; /* the vehicle's topology, when it applies (mls_star.h) */
+	/* the bodies stepped here (all, or those the star does not hold), and
+	 * those a failed step restores (with direct rows not the leaves) */
+	int nother, other[ENG_MAX_BODIES];
+	int nsave, save[ENG_MAX_BODIES];
 };
 
 int eng_mls_create(eng_world *w, core_err *e)
@@ -279,6 +283,12 @@ static void star_plan(eng_world *w, eng_mls *s)
 			for (int c = 0; c < 3; c++)
 				st->c[ch].ibinv[a][c][l] = w->body[b].Ibinv[a][c],
 				st->c[ch].ib[a][c][l] = w->body[b].Ib[a][c];
+		st->c[ch].m[l] = w->body[b].m;
+		st->c[ch].im[l] = 1.0 / w->body[b].m;
+		for (int r = 0; r < ng; r++) {
+			const eng_joint *j = &w->joint[gn->joint[r]];
+			st->lambda[i][r] = (double *)&j->lambda[gn->row[r] - j->row0];
+		}
 		i++;
 	}
 	/* direct rows: every row a distance link, a sliding end on the hub */
@@ -289,6 +299,8 @@ static void star_plan(eng_world *w, eng_mls *s)
 			if (j->type != ENG_JOINT_DISTANCE || (j->slides && j->a != hub))
 				st->direct = 0;
 		}
+	st->nslide = 0;
+	memset(st->row_slides, 0, sizeof st->row_slides);
 	for (i = 0; i < nleaf && st->direct; i++) {
 		mls_star_chunk *c = &st->c[i / MLS_LANES];
 		const int l = i % MLS_LANES;
@@ -297,6 +309,12 @@ static void star_plan(eng_world *w, eng_mls *s)
 			const double *ph = j->a == hub ? j->pa : j->pb;
 			const double *pl = j->a == hub ? j->pb : j->pa;
 			st->slides[i][r] = j->slides;
+			c->sp[r][l] = c->sv[r][l] = 0.0;
+			if (j->slides) {
+				st->row_slides[i / MLS_LANES][r] = 1;
+				st->slide_i[st->nslide] = (short)i;
+				st->slide_r[st->nslide++] = (short)r;
+			}
 			for (int k = 0; k < 3; k++) {
 				c->ph[r][k][l] = ph[k];
 				c->pl[r][k][l] = pl[k];
@@ -334,6 +352,25 @@ static void star_plan(eng_world *w, eng_mls *s)
 		c->sl0[l] = sp->l0;
 		c->spre[l] = sp->preload;
 	}
+	/* lane forces: the springs in lanes and no rotor, or one on each leaf */
+	st->lane_forces = st->springs && (w->nrot == 0 || w->nrot == nleaf);
+	for (i = 0; i < nleaf && st->lane_forces && w->nrot > 0; i++) {
+		int found = -1;
+		for (int k = 0; k < w->nrot; k++)
+			if (w->rotor[k].carrier == st->leaf[i])
+				found = found < 0 ? k : -2;
+		if (found < 0) {
+			st->lane_forces = 0;
+			break;
+		}
+		mls_star_chunk *c = &st->c[i / MLS_LANES];
+		st->rotor_of[i] = found;
+		for (int k = 0; k < 3; k++)
+			c->rac[k][i % MLS_LANES] = w->rotor[found].ac[k];
+		c->rnis[i % MLS_LANES] = -w->rotor[found].Is;
+	}
+	st->lane_rotors = st->lane_forces && w->nrot > 0;
+	st->stale = 1;
 	st->nch = nleaf / MLS_LANES;
 	st->ng = ng;
 	st->hub = hub;
@@ -531,6 +568,13 @@ int eng_mls_finalize(eng_world *w, core_err *e)
 	for (int r = 0; r < w->nrows; r++)
 		s->row_x[r] = s->node[s->row_node[r]].vec_off + s->row_local[r];
 	star_plan(w, s);
+	s->nother = s->nsave = 0;
+	for (int b = 0; b < w->nb; b++) {
+		if (!s->star.on || !s->star.is_leaf[b])
+			s->other[s->nother++] = b;
+		if (!(s->star.on && s->star.direct && s->star.is_leaf[b]))
+			s->save[s->nsave++] = b;
+	}
 	return 0;
 }
 
@@ -661,9 +705,10 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 	eng_mls *s = w->mls;
 	double *F = s->F;
 	if (s->star.on) {
-		for (int b = 0; b < w->nb; b++)
-			if (!s->star.direct || !s->star.is_leaf[b])
-				eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+		for (int n = 0; n < s->nother; n++) {
+			const int b = s->other[n];
+			eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+		}
 		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
 	}
 	memset(F, 0, (size_t)s->nf * sizeof *F);
@@ -814,10 +859,10 @@ static inline __attribute__((always_inline)) void bwd(const eng_mls *s, const ml
 	}
 
 /* x (node-vector layout) <- K^-1 x */
-MLS_SCALAR static void solve(eng_mls *s, double *x)
+MLS_SCALAR static void solve(eng_mls *s, double *x, int projection, double ihh)
 {
 	if (s->star.on) {
-		mls_star_solve(&s->star, x);
+		mls_star_solve(&s->star, x, projection, ihh);
 		return;
 	}
 	for (int p = 0; p < s->nn; p++) {
@@ -832,10 +877,13 @@ MLS_SCALAR static void solve(eng_mls *s, double *x)
 
 /* ---- the step ------------------------------------------------------------ */
 
+/* With direct rows on the star path the leaves' eng_body structs are not
+ * written until the step has succeeded: only the other bodies are saved. */
 static void save_state(eng_world *w)
 {
 	eng_mls *s = w->mls;
-	for (int b = 0; b < w->nb; b++) {
+	for (int n = 0; n < s->nsave; n++) {
+		const int b = s->save[n];
 		memcpy(s->sx[b], w->body[b].x, sizeof s->sx[b]);
 		memcpy(s->sq[b], w->body[b].q, sizeof s->sq[b]);
 		memcpy(s->sv[b], w->body[b].v, sizeof s->sv[b]);
@@ -860,7 +908,8 @@ static void clear_accumulators(eng_world *w)
 static void restore_state(eng_world *w)
 {
 	eng_mls *s = w->mls;
-	for (int b = 0; b < w->nb; b++) {
+	for (int n = 0; n < s->nsave; n++) {
+		const int b = s->save[n];
 		memcpy(w->body[b].x, s->sx[b], sizeof s->sx[b]);
 		memcpy(w->body[b].q, s->sq[b], sizeof s->sq[b]);
 		memcpy(w->body[b].v, s->sv[b], sizeof s->sv[b]);
@@ -871,7 +920,14 @@ static void restore_state(eng_world *w)
 		w->rotor[i].spin = s->sspin[i];
 		w->rotor[i].angle = s->sangle[i];
 	}
+	s->star.stale = 1;
 	clear_accumulators(w);
+}
+
+void eng_mls_state_changed(eng_world *w)
+{
+	if (w->mls)
+		w->mls->star.stale = 1;
 }
 
 static void rows_all(eng_world *w)
@@ -915,21 +971,91 @@ static int fail_diverged(eng_world *w, core_err *e, int worst, double viol)
  * when it holds them all. */
 void eng_mls_springs(eng_world *w)
 {
-	const mls_star *st = &w->mls->star;
+	mls_star *st = &w->mls->star;
+	if (st->on && st->stale)
+		mls_star_load(w, st);
 	if (st->on && st->springs)
 		mls_star_springs(w, st);
 	else
 		eng_springs_apply(w);
 }
 
+/* Semi-implicit Euler of the bodies the star does not hold (all of them on
+ * the general path): v += h a, x += h v, q by h w. */
+static void integrate_bodies(eng_world *w, const double *x)
+{
+	eng_mls *s = w->mls;
+	const double h = w->def.dt_s;
+	for (int n = 0; n < s->nother; n++) {
+		eng_body *bd = &w->body[s->other[n]];
+		const int b = s->other[n];
+		const double *a = x + s->node[s->body_node[b]].vec_off;
+		double dth[3];
+		v3_axpy(bd->v, h, a);
+		v3_axpy(bd->w, h, a + 3);
+		v3_axpy(bd->x, h, bd->v);
+		v3_scale(dth, bd->w, h);
+		eng_quat_rotate(bd->q, dth);
+		eng_quat_to_rot(bd->q, bd->R);
+	}
+}
+
+/* The projection's dq of the same bodies; the velocities follow (SHAKE). */
+static void project_bodies(eng_world *w, const double *x)
+{
+	eng_mls *s = w->mls;
+	const double ih = 1.0 / w->def.dt_s;
+	for (int n = 0; n < s->nother; n++) {
+		eng_body *bd = &w->body[s->other[n]];
+		const int b = s->other[n];
+		const double *dq = x + s->node[s->body_node[b]].vec_off;
+		v3_add(bd->x, bd->x, dq);
+		eng_quat_rotate(bd->q, dq + 3);
+		eng_quat_to_rot(bd->q, bd->R);
+		/* the correction is part of the step (SHAKE): velocities follow */
+		v3_axpy(bd->v, ih, dq);
+		v3_axpy(bd->w, ih, dq + 3);
+	}
+}
+
+/* Phi of every joint from the eng_body structs at the end of the step into
+ * w->row; the largest |Phi| and its joint. */
+static void phi_all(eng_world *w, double *viol, int *worst)
+{
+	for (int i = 0; i < w->nj; i++) {
+		const eng_joint *j = &w->joint[i];
+		double phi[ENG_MAX_GROUP_ROWS];
+		eng_joint_phi(w, j, phi);
+		for (int r = 0; r < j->nrows; r++) {
+			w->row[j->row0 + r].phi = phi[r];
+			double p = fabs(phi[r]);
+			if (!(p <= *viol)) {
+				*viol = p;
+				*worst = i;
+			}
+		}
+	}
+}
+
+/*
+ * The step. On the star path the leaves' state lives in the star's lanes
+ * (mls_star_load when an eng_body struct was written from outside); the
+ * hub and any other body are stepped here; the leaves' eng_body structs
+ * and the joints' multipliers are written once the step has succeeded
+ * (with direct rows: before that, only the lanes change).
+ */
 int eng_mls_step(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
+	mls_star *st = &s->star;
 	const double h = w->def.dt_s, ih = 1.0 / h;
 	double *x = s->rhs;
+	const int star = st->on, direct = star && st->direct;
+	if (star && st->stale)
+		mls_star_load(w, st);
 	save_state(w);
-	/* rotor gyroscopic moments on the carriers */
-	for (int i = 0; i < w->nrot; i++) {
+	/* rotor gyroscopic moments on the carriers (with lane forces: in the lanes) */
+	for (int i = 0; i < w->nrot && !(star && st->lane_rotors); i++) {
 		eng_rotor *r = &w->rotor[i];
 		eng_body *c = &w->body[r->carrier];
 		double a[3], t[3];
@@ -938,9 +1064,8 @@ int eng_mls_step(eng_world *w, core_err *e)
 		v3_cross(t, c->w, a);
 		v3_axpy(c->t, -r->Is * W, t);
 	}
-	const int direct = s->star.on && s->star.direct;
 	if (direct) { /* rows and their right-hand side in the star's lanes */
-		mls_star_rows(w, &s->star);
+		mls_star_rows(w, st);
 	} else {
 		w->drive_start = 1;
 		rows_all(w);
@@ -952,11 +1077,10 @@ int eng_mls_step(eng_world *w, core_err *e)
 		return rc;
 	}
 	/* accelerations and multipliers: seed 000 eq. 2 */
-	if (direct)
-		mls_star_body_rhs(w, &s->star, x);
-	for (int b = 0; b < w->nb; b++) {
-		if (direct && s->star.is_leaf[b])
-			continue;
+	if (star)
+		mls_star_body_rhs(w, st);
+	for (int n = 0; n < s->nother; n++) {
+		const int b = s->other[n];
 		eng_body *bd = &w->body[b];
 		double *q = x + s->node[s->body_node[b]].vec_off, Iww[3], g[3];
 		m3_mul_v(Iww, s->Iw[b], bd->w); /* I_world as factor() formed it */
@@ -968,94 +1092,68 @@ int eng_mls_step(eng_world *w, core_err *e)
 	}
 	if (!direct)
 		rhs_rows(w, x, 1);
-	solve(s, x);
-	for (int i = 0; i < w->nj; i++) {
-		eng_joint *j = &w->joint[i];
-		for (int r = 0; r < j->nrows; r++) {
-			int row = j->row0 + r;
-			j->lambda[r] = x[s->row_x[row]];
+	solve(s, x, 0, 0.0);
+	if (!star)
+		for (int i = 0; i < w->nj; i++) {
+			eng_joint *j = &w->joint[i];
+			for (int r = 0; r < j->nrows; r++)
+				j->lambda[r] = x[s->row_x[j->row0 + r]];
 		}
-	}
-	/* semi-implicit Euler */
-	if (direct)
-		mls_star_integrate(w, &s->star, x, 0);
-	for (int b = 0; b < w->nb; b++) {
-		if (direct && s->star.is_leaf[b])
-			continue;
-		eng_body *bd = &w->body[b];
-		const double *a = x + s->node[s->body_node[b]].vec_off;
-		double dth[3];
-		v3_axpy(bd->v, h, a);
-		v3_axpy(bd->w, h, a + 3);
-		v3_axpy(bd->x, h, bd->v);
-		v3_scale(dth, bd->w, h);
-		eng_quat_rotate(bd->q, dth);
-		eng_quat_to_rot(bd->q, bd->R);
-	}
+	/* semi-implicit Euler: the other bodies first (the star's Phi at the
+	 * end of the step wants the hub's new frame), then the leaves */
+	integrate_bodies(w, x);
 	for (int i = 0; i < w->nrot; i++) {
 		eng_rotor *r = &w->rotor[i];
 		r->spin += h * r->torque / r->Is;
 		r->angle += h * r->spin;
 	}
-	/* position projection with the same factorisation */
 	double viol = 0.0;
 	int worst = -1;
-	if (direct) {
-		mls_star_phi(w, &s->star, &viol, &worst);
-	} else if (w->nrows > 0) {
-		for (int i = 0; i < w->nj; i++) {
-			const eng_joint *j = &w->joint[i];
-			double phi[ENG_MAX_GROUP_ROWS];
-			eng_joint_phi(w, j, phi);
-			for (int r = 0; r < j->nrows; r++) {
-				w->row[j->row0 + r].phi = phi[r];
-				double p = fabs(phi[r]);
-				if (!(p <= viol)) {
-					viol = p;
-					worst = i;
-				}
-			}
-		}
-	}
+	if (star)
+		mls_star_integrate(w, st, 0, direct ? &viol : NULL);
+	if (star && !direct)
+		mls_star_publish(w, st);
+	if (!direct && w->nrows > 0)
+		phi_all(w, &viol, &worst);
+	/* position projection with the same factorisation */
 	if (w->nrows > 0) {
-		if (!(viol <= w->def.max_violation))
+		if (!(viol <= w->def.max_violation)) {
+			if (direct)
+				mls_star_worst(st, &viol, &worst);
 			return fail_diverged(w, e, worst, viol);
+		}
 		if (w->def.project) {
-			for (int b = 0; b < w->nb; b++)
-				memset(x + s->node[s->body_node[b]].vec_off, 0, 6 * sizeof *x);
+			for (int n = 0; n < s->nother; n++)
+				memset(x + s->node[s->body_node[s->other[n]]].vec_off, 0, 6 * sizeof *x);
 			if (!direct)
 				rhs_rows(w, x, 2);
-			solve(s, x);
-			if (direct)
-				mls_star_integrate(w, &s->star, x, 1);
-			for (int b = 0; b < w->nb; b++) {
-				if (direct && s->star.is_leaf[b])
-					continue;
-				eng_body *bd = &w->body[b];
-				const double *dq = x + s->node[s->body_node[b]].vec_off;
-				v3_add(bd->x, bd->x, dq);
-				eng_quat_rotate(bd->q, dq + 3);
-				eng_quat_to_rot(bd->q, bd->R);
-				/* the correction is part of the step (SHAKE): velocities follow */
-				v3_axpy(bd->v, ih, dq);
-				v3_axpy(bd->w, ih, dq + 3);
-			}
+			solve(s, x, 1, ih * ih);
+			if (star)
+				mls_star_integrate(w, st, 1, NULL);
+			project_bodies(w, x);
 			/* and its impulse is part of the constraint force */
-			for (int i = 0; i < w->nj; i++) {
-				eng_joint *j = &w->joint[i];
-				for (int r = 0; r < j->nrows; r++) {
-					int row = j->row0 + r;
-					j->lambda[r] += ih * ih * x[s->row_x[row]];
+			if (!star)
+				for (int i = 0; i < w->nj; i++) {
+					eng_joint *j = &w->joint[i];
+					for (int r = 0; r < j->nrows; r++) {
+						int row = j->row0 + r;
+						j->lambda[r] += ih * ih * x[s->row_x[row]];
+					}
 				}
-			}
 		}
 	}
-	for (int b = 0; b < w->nb; b++) {
-		const eng_body *bd = &w->body[b];
+	for (int n = 0; n < s->nother; n++) {
+		const eng_body *bd = &w->body[s->other[n]];
 		double sum = bd->x[0] + bd->x[1] + bd->x[2] + bd->v[0] + bd->v[1] + bd->v[2] +
 		             bd->w[0] + bd->w[1] + bd->w[2] + bd->q[0];
 		if (!isfinite(sum))
 			return fail_diverged(w, e, -1, NAN);
+	}
+	if (star) {
+		if (!mls_star_finite(st))
+			return fail_diverged(w, e, -1, NAN);
+		mls_star_publish(w, st);
+		mls_star_lambda_out(st);
 	}
 	clear_accumulators(w);
 	return 0;

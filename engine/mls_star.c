@@ -25,6 +25,8 @@
  * is checked pivot by pivot as the general path checks its group pivots:
  * a pivot below singular_tol G_jj names the constraint.
  */
+#include <stddef.h>
+
 #include "mls_star.h"
 
 /* The vectors are passed between inlined helpers only; the ABI note about
@@ -40,6 +42,7 @@
 #endif
 
 typedef mls_v4 V;
+#define M3V(m) ((const V(*)[3])(m))
 
 static inline __attribute__((always_inline)) V splat(double a)
 {
@@ -51,12 +54,133 @@ static inline __attribute__((always_inline)) double hsum(V a)
 	return (a[0] + a[1]) + (a[2] + a[3]);
 }
 
+/* The lane sums of four vectors at once, each as hsum forms it:
+ * (a0 + a1) + (a2 + a3) in lane 0 for a, and so on. */
+static inline __attribute__((always_inline)) V hsum4(V a, V b, V c, V d)
+{
+	const mls_m4 ev = {0, 4, 2, 6}, od = {1, 5, 3, 7}, lo = {0, 1, 4, 5}, hi = {2, 3, 6, 7};
+	V ab = __builtin_shuffle(a, b, ev) + __builtin_shuffle(a, b, od);
+	V cd = __builtin_shuffle(c, d, ev) + __builtin_shuffle(c, d, od);
+	return __builtin_shuffle(ab, cd, lo) + __builtin_shuffle(ab, cd, hi);
+}
+
+static inline __attribute__((always_inline)) V vabs(V a)
+{
+	const mls_m4 m = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+	                  0x7fffffffffffffffLL};
+	return (V)((mls_m4)a & m);
+}
+
+/* lanes of b where mask, else of a */
+static inline __attribute__((always_inline)) V vsel(mls_m4 mask, V b, V a)
+{
+	return (V)(((mls_m4)b & mask) | ((mls_m4)a & ~mask));
+}
+
+static inline __attribute__((always_inline)) int all4(mls_m4 m)
+{
+	return (m[0] & m[1] & m[2] & m[3]) != 0;
+}
+
+/* 1 / sqrt, lane by lane (sqrt is correctly rounded either way) */
+static inline __attribute__((always_inline)) V vsqrt(V a)
+{
+	return (V){sqrt(a[0]), sqrt(a[1]), sqrt(a[2]), sqrt(a[3])};
+}
+
+/* lanes of rows i > j in the two vectors of a hub column (rows 0-3, 4-7) */
+static const mls_m4 below[6][2] = {
+        {{0, -1, -1, -1}, {-1, -1, -1, -1}}, {{0, 0, -1, -1}, {-1, -1, -1, -1}},
+        {{0, 0, 0, -1}, {-1, -1, -1, -1}},   {{0, 0, 0, 0}, {-1, -1, -1, -1}},
+        {{0, 0, 0, 0}, {0, -1, -1, -1}},     {{0, 0, 0, 0}, {0, 0, -1, -1}},
+};
+
 /* index of (a, b) in the symmetric 3 x 3 (xx xy xz yy yz zz) */
 static inline int s3(int a, int b)
 {
 	static const int ix[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
 	return ix[a][b];
 }
+
+/* ---- the leaves' state ----------------------------------------------------- */
+
+/* x, q, v, w and R of an eng_body are 22 doubles in a row */
+#define LEAF_STATE 22
+_Static_assert(offsetof(eng_body, q) == offsetof(eng_body, x) + 3 * sizeof(double) &&
+                       offsetof(eng_body, v) == offsetof(eng_body, x) + 7 * sizeof(double) &&
+                       offsetof(eng_body, w) == offsetof(eng_body, x) + 10 * sizeof(double) &&
+                       offsetof(eng_body, R) == offsetof(eng_body, x) + 13 * sizeof(double),
+               "eng_body: x q v w R contiguous");
+
+static inline __attribute__((always_inline)) void chunk_state(mls_star_chunk *c, V *s[LEAF_STATE])
+{
+	int n = 0;
+	for (int k = 0; k < 3; k++)
+		s[n++] = &c->px[k];
+	for (int k = 0; k < 4; k++)
+		s[n++] = &c->pq[k];
+	for (int k = 0; k < 3; k++)
+		s[n++] = &c->pv[k];
+	for (int k = 0; k < 3; k++)
+		s[n++] = &c->pw[k];
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++)
+			s[n++] = &c->pR[a][b];
+}
+
+void mls_star_load(eng_world *w, mls_star *st)
+{
+	for (int ch = 0; ch < st->nch; ch++) {
+		V *s[LEAF_STATE];
+		chunk_state(&st->c[ch], s);
+		for (int l = 0; l < MLS_LANES; l++) {
+			const double *b = w->body[st->leaf[ch * MLS_LANES + l]].x;
+			for (int n = 0; n < LEAF_STATE; n++)
+				(*s[n])[l] = b[n];
+		}
+	}
+	st->stale = 0;
+}
+
+/* four vectors (a quantity a vector, a leaf a lane) -> four rows of four
+ * doubles (a leaf a row), stored at p[l] + off */
+static inline __attribute__((always_inline)) void put4(char *const p[MLS_LANES], size_t off,
+                                                       V a, V b, V c, V d)
+{
+	const mls_m4 lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7}, l2 = {0, 1, 4, 5}, h2 = {2, 3, 6, 7};
+	V ab0 = __builtin_shuffle(a, b, lo), ab1 = __builtin_shuffle(a, b, hi); /* a0 b0 a2 b2 */
+	V cd0 = __builtin_shuffle(c, d, lo), cd1 = __builtin_shuffle(c, d, hi);
+	V r0 = __builtin_shuffle(ab0, cd0, l2), r1 = __builtin_shuffle(ab1, cd1, l2);
+	V r2 = __builtin_shuffle(ab0, cd0, h2), r3 = __builtin_shuffle(ab1, cd1, h2);
+	memcpy(p[0] + off, &r0, sizeof r0);
+	memcpy(p[1] + off, &r1, sizeof r1);
+	memcpy(p[2] + off, &r2, sizeof r2);
+	memcpy(p[3] + off, &r3, sizeof r3);
+}
+
+static inline __attribute__((always_inline)) void star_publish(eng_world *w, const mls_star *st)
+{
+	for (int ch = 0; ch < st->nch; ch++) {
+		const mls_star_chunk *c = &st->c[ch];
+		char *p[MLS_LANES];
+		for (int l = 0; l < MLS_LANES; l++)
+			p[l] = (char *)w->body[st->leaf[ch * MLS_LANES + l]].x;
+		const size_t d = sizeof(double);
+		put4(p, 0, c->px[0], c->px[1], c->px[2], c->pq[0]);
+		put4(p, 4 * d, c->pq[1], c->pq[2], c->pq[3], c->pv[0]);
+		put4(p, 8 * d, c->pv[1], c->pv[2], c->pw[0], c->pw[1]);
+		put4(p, 12 * d, c->pw[2], c->pR[0][0], c->pR[0][1], c->pR[0][2]);
+		put4(p, 16 * d, c->pR[1][0], c->pR[1][1], c->pR[1][2], c->pR[2][0]);
+		put4(p, 18 * d, c->pR[1][2], c->pR[2][0], c->pR[2][1], c->pR[2][2]);
+	}
+}
+
+MLS_CLONES void mls_star_publish(eng_world *w, const mls_star *st)
+{
+	star_publish(w, st);
+}
+
+/* ---- the factorisation and the solve ------------------------------------- */
 
 static int fail_singular(const eng_world *w, const mls_star *st, int ch, const V *dj,
                          const V *ref, int j, core_err *e)
@@ -88,24 +212,14 @@ static inline __attribute__((always_inline)) void ldl_solve(const mls_star_chunk
 	}
 }
 
-/* One chunk: gather, M^-1, G, its factor, X = G^-1 J_h, and the chunk's
- * part of the hub's Schur complement (S, lower triangle, 21 entries). ng is
- * a constant where this is inlined. */
+/* One chunk: (rows from w->row unless direct), M^-1, G, its factor,
+ * X = G^-1 J_h, and the chunk's part of the hub's Schur complement (S,
+ * lower triangle, 21 entries). ng is a constant where this is inlined. */
 static inline __attribute__((always_inline)) int
 chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err *e)
 {
 	mls_star_chunk *c = &st->c[ch];
-	/* lanes gathered in registers (a vector built from four loads), not by
-	 * storing lanes one by one: a vector load of four 8-byte stores made a
-	 * moment before waits for them (a failed store-to-load forward) */
 	const int i0 = ch * MLS_LANES;
-	const eng_body *b0 = &w->body[st->leaf[i0]], *b1 = &w->body[st->leaf[i0 + 1]],
-	               *b2 = &w->body[st->leaf[i0 + 2]], *b3 = &w->body[st->leaf[i0 + 3]];
-	c->im = 1.0 / (V){b0->m, b1->m, b2->m, b3->m};
-	V R[3][3];
-	for (int a = 0; a < 3; a++)
-		for (int b = 0; b < 3; b++)
-			R[a][b] = (V){b0->R[a][b], b1->R[a][b], b2->R[a][b], b3->R[a][b]};
 	for (int r = 0; r < ng && !st->direct; r++) {
 		const double *jl[MLS_LANES], *jh[MLS_LANES];
 		for (int l = 0; l < MLS_LANES; l++) {
@@ -122,11 +236,12 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 	V T[3][3];
 	for (int a = 0; a < 3; a++)
 		for (int b = 0; b < 3; b++)
-			T[a][b] = R[a][0] * c->ibinv[0][b] + R[a][1] * c->ibinv[1][b] +
-			          R[a][2] * c->ibinv[2][b];
+			T[a][b] = c->pR[a][0] * c->ibinv[0][b] + c->pR[a][1] * c->ibinv[1][b] +
+			          c->pR[a][2] * c->ibinv[2][b];
 	for (int a = 0; a < 3; a++)
 		for (int b = a; b < 3; b++)
-			c->ma[s3(a, b)] = T[a][0] * R[b][0] + T[a][1] * R[b][1] + T[a][2] * R[b][2];
+			c->ma[s3(a, b)] =
+			        T[a][0] * c->pR[b][0] + T[a][1] * c->pR[b][1] + T[a][2] * c->pR[b][2];
 	/* Y = M^-1 J_l^T, G = J_l Y (lower triangle into l) */
 	for (int r = 0; r < ng; r++) {
 		for (int k = 0; k < 3; k++)
@@ -142,17 +257,18 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 				g += c->jl[r][k] * c->y[q][k];
 			c->l[r][q] = g;
 		}
-	/* G = L diag(d) L^T in place */
+	/* G = L diag(d) L^T in place; the pivots are checked once at the end
+	 * (the first bad one is named: the ones before it are sound) */
 	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
+	const V tol = splat(w->def.singular_tol);
+	mls_m4 ok = {-1, -1, -1, -1};
 	for (int j = 0; j < ng; j++) {
 		V gjj = c->l[j][j], dj = gjj;
 		for (int q = 0; q < j; q++) {
 			v[q] = c->l[j][q] * d[q];
 			dj -= c->l[j][q] * v[q];
 		}
-		mls_m4 ok = dj > splat(w->def.singular_tol) * gjj;
-		if (!(ok[0] & ok[1] & ok[2] & ok[3]) || !isfinite(hsum(dj)))
-			return fail_singular(w, st, ch, &dj, &gjj, j, e);
+		ok &= (dj > tol * gjj) & (dj - dj == splat(0.0));
 		d[j] = dj;
 		c->id[j] = 1.0 / dj;
 		for (int i = j + 1; i < ng; i++) {
@@ -162,6 +278,12 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 			c->l[i][j] = t * c->id[j];
 		}
 	}
+	if (!all4(ok))
+		for (int j = 0; j < ng; j++) {
+			int r = fail_singular(w, st, ch, &d[j], &c->l[j][j], j, e);
+			if (r < 0)
+				return r;
+		}
 	/* X = G^-1 J_h, column by column */
 	for (int k = 0; k < 6; k++) {
 		V t[MLS_STAR_ROWS];
@@ -182,30 +304,32 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 
 static inline __attribute__((always_inline)) void chunk_down(mls_star *st, int ch,
                                                              const double *x, V bh[6],
-                                                             const int ng)
+                                                             const int ng, const int proj)
 {
 	mls_star_chunk *c = &st->c[ch];
 	const int i0 = ch * MLS_LANES;
-	const double *q0 = x + st->leaf_off[i0], *q1 = x + st->leaf_off[i0 + 1],
-	             *q2 = x + st->leaf_off[i0 + 2], *q3 = x + st->leaf_off[i0 + 3];
-	V Q[6], cr[MLS_STAR_ROWS];
-	for (int k = 0; k < 6; k++)
-		Q[k] = (V){q0[k], q1[k], q2[k], q3[k]};
+	V cr[MLS_STAR_ROWS];
 	for (int r = 0; r < ng; r++)
 		cr[r] = st->direct ? c->cr[r]
 		                   : (V){x[st->row_off[i0][r]], x[st->row_off[i0 + 1][r]],
 		                         x[st->row_off[i0 + 2][r]], x[st->row_off[i0 + 3][r]]};
-	for (int k = 0; k < 3; k++)
-		c->u[k] = Q[k] * c->im;
-	for (int a = 0; a < 3; a++)
-		c->u[3 + a] = c->ma[s3(a, 0)] * Q[3] + c->ma[s3(a, 1)] * Q[4] +
-		              c->ma[s3(a, 2)] * Q[5];
 	V t[MLS_STAR_ROWS];
-	for (int r = 0; r < ng; r++) {
-		V s = c->jl[r][0] * c->u[0];
-		for (int k = 1; k < 6; k++)
-			s += c->jl[r][k] * c->u[k];
-		t[r] = s - cr[r];
+	if (proj) { /* Q = 0: u = 0 */
+		for (int r = 0; r < ng; r++)
+			t[r] = splat(0.0) - cr[r];
+	} else {
+		const V *Q = c->q;
+		for (int k = 0; k < 3; k++)
+			c->u[k] = Q[k] * c->im;
+		for (int a = 0; a < 3; a++)
+			c->u[3 + a] = c->ma[s3(a, 0)] * Q[3] + c->ma[s3(a, 1)] * Q[4] +
+			              c->ma[s3(a, 2)] * Q[5];
+		for (int r = 0; r < ng; r++) {
+			V s = c->jl[r][0] * c->u[0];
+			for (int k = 1; k < 6; k++)
+				s += c->jl[r][k] * c->u[k];
+			t[r] = s - cr[r];
+		}
 	}
 	ldl_solve(c, t, ng);
 	for (int r = 0; r < ng; r++)
@@ -215,11 +339,12 @@ static inline __attribute__((always_inline)) void chunk_down(mls_star *st, int c
 			bh[k] -= c->jh[r][k] * c->z[r];
 }
 
-static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch, double *x,
-                                                           const double ah[6], const int ng)
+static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch,
+                                                           const double ah[6], const int ng,
+                                                           const int proj, const double ihh)
 {
 	mls_star_chunk *c = &st->c[ch];
-	V lam[MLS_STAR_ROWS], a[6];
+	V lam[MLS_STAR_ROWS];
 	for (int r = 0; r < ng; r++) {
 		V s = c->z[r];
 		for (int k = 0; k < 6; k++)
@@ -227,27 +352,21 @@ static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch,
 		lam[r] = s;
 	}
 	for (int k = 0; k < 6; k++) {
-		V s = c->u[k];
+		V s = proj ? splat(0.0) : c->u[k];
 		for (int r = 0; r < ng; r++)
 			s -= c->y[r][k] * lam[r];
-		a[k] = s;
+		c->a[k] = s;
 	}
-	for (int l = 0; l < MLS_LANES; l++) {
-		int i = ch * MLS_LANES + l;
-		double *q = x + st->leaf_off[i];
-		for (int k = 0; k < 6; k++)
-			q[k] = a[k][l];
-		for (int r = 0; r < ng; r++)
-			x[st->row_off[i][r]] = lam[r][l];
-	}
+	for (int r = 0; r < ng; r++)
+		c->lam[r] = proj ? c->lam[r] + ihh * lam[r] : lam[r];
 }
 
 static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_star *st,
                                                              const double Iw[3][3], const int ng,
                                                              core_err *e)
 {
-	V S[21];
-	for (int n = 0; n < 21; n++)
+	V S[24];
+	for (int n = 0; n < 24; n++)
 		S[n] = splat(0.0);
 	for (int ch = 0; ch < st->nch; ch++) {
 		int r = chunk_factor(w, st, ch, S, ng, e);
@@ -255,8 +374,15 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 			return r;
 	}
 	/* the hub: M_h + S, then L diag(kd) L^T (positive definite) */
+	double sum[24];
+	for (int n = 0; n < 24; n += 4) {
+		V s4 = hsum4(S[n], S[n + 1], S[n + 2], S[n + 3]);
+		memcpy(sum + n, &s4, sizeof s4);
+	}
 	const eng_body *hb = &w->body[st->hub];
-	double(*K)[6] = st->k;
+	V col[6][2];
+	for (int j = 0; j < 6; j++)
+		col[j][0] = col[j][1] = splat(0.0);
 	int n = 0;
 	for (int a = 0; a < 6; a++)
 		for (int b = 0; b <= a; b++, n++) {
@@ -265,53 +391,67 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 				m = hb->m;
 			else if (a >= 3 && b >= 3)
 				m = Iw[a - 3][b - 3];
-			K[a][b] = m + hsum(S[n]);
+			col[b][a >> 2][a & 3] = m + sum[n];
 		}
-	double v[6], d[6];
+	/* column by column, all rows of a column at once: each entry sees the
+	 * operations of the row-by-row elimination in the same order,
+	 * t = K_ij - sum_q L_iq (L_jq d_q), and the pivot is its row j */
+	double d[6];
+	int ok = 1;
 	for (int j = 0; j < 6; j++) {
-		double dj = K[j][j], ref = dj;
+		V T0 = col[j][0], T1 = col[j][1];
+		const double ref = j < 4 ? T0[j] : T1[j - 4];
 		for (int q = 0; q < j; q++) {
-			v[q] = K[j][q] * d[q];
-			dj -= K[j][q] * v[q];
+			const double vq = (j < 4 ? col[q][0][j] : col[q][1][j - 4]) * d[q];
+			T0 -= col[q][0] * vq;
+			T1 -= col[q][1] * vq;
 		}
-		if (!(dj > w->def.singular_tol * ref) || !isfinite(dj))
-			return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
-			                   hb->name);
+		const double dj = j < 4 ? T0[j] : T1[j - 4];
+		ok &= dj > w->def.singular_tol * ref && isfinite(dj);
 		d[j] = dj;
 		st->kid[j] = 1.0 / dj;
-		for (int i = j + 1; i < 6; i++) {
-			double t = K[i][j];
-			for (int q = 0; q < j; q++)
-				t -= K[i][q] * v[q];
-			K[i][j] = t * st->kid[j];
-		}
+		col[j][0] = vsel(below[j][0], T0 * st->kid[j], splat(0.0));
+		col[j][1] = vsel(below[j][1], T1 * st->kid[j], splat(0.0));
+		st->kc[j][0] = col[j][0];
+		st->kc[j][1] = col[j][1];
 	}
+	if (!ok)
+		return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
+		                   hb->name);
 	return 0;
 }
 
 static inline __attribute__((always_inline)) void star_solve(mls_star *st, double *x,
-                                                             const int ng)
+                                                             const int ng, const int proj,
+                                                             const double ihh)
 {
-	V bh[6];
-	for (int k = 0; k < 6; k++)
+	V bh[8];
+	for (int k = 0; k < 8; k++)
 		bh[k] = splat(0.0);
 	for (int ch = 0; ch < st->nch; ch++)
-		chunk_down(st, ch, x, bh, ng);
-	double *xh = x + st->hub_off, t[6];
-	for (int k = 0; k < 6; k++) {
-		t[k] = xh[k] + hsum(bh[k]);
-		for (int q = 0; q < k; q++)
-			t[k] -= st->k[k][q] * t[q];
+		chunk_down(st, ch, x, bh, ng, proj);
+	double *xh = x + st->hub_off, t[8];
+	/* forward by columns (each entry's subtractions in the row-by-row
+	 * order), backward row by row */
+	V T0 = (V){xh[0], xh[1], xh[2], xh[3]} + hsum4(bh[0], bh[1], bh[2], bh[3]);
+	V T1 = (V){xh[4], xh[5], 0.0, 0.0} + hsum4(bh[4], bh[5], bh[6], bh[7]);
+	for (int q = 0; q < 5; q++) {
+		const double tq = q < 4 ? T0[q] : T1[q - 4];
+		if (q < 3)
+			T0 = vsel(below[q][0], T0 - st->kc[q][0] * tq, T0);
+		T1 = vsel(below[q][1], T1 - st->kc[q][1] * tq, T1);
 	}
+	memcpy(t, &T0, sizeof T0);
+	memcpy(t + 4, &T1, sizeof T1);
 	for (int k = 5; k >= 0; k--) {
 		t[k] *= st->kid[k];
 		for (int q = k + 1; q < 6; q++)
-			t[k] -= st->k[q][k] * t[q];
+			t[k] -= st->kc[k][q >> 2][q & 3] * t[q];
 	}
 	for (int k = 0; k < 6; k++)
 		xh[k] = t[k];
 	for (int ch = 0; ch < st->nch; ch++)
-		chunk_up(st, ch, x, t, ng);
+		chunk_up(st, ch, t, ng, proj, ihh);
 }
 
 MLS_CLONES int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3],
@@ -327,25 +467,35 @@ MLS_CLONES int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3
 	}
 }
 
-MLS_CLONES void mls_star_solve(mls_star *st, double *x)
+MLS_CLONES void mls_star_solve(mls_star *st, double *x, int projection, double ihh)
 {
-	switch (st->ng) {
-	case 5:
-		star_solve(st, x, 5);
-		break;
-	case 6:
-		star_solve(st, x, 6);
-		break;
-	default:
-		star_solve(st, x, st->ng);
-		break;
+	if (projection) {
+		if (st->ng == 5)
+			star_solve(st, x, 5, 1, ihh);
+		else
+			star_solve(st, x, st->ng, 1, ihh);
+	} else {
+		if (st->ng == 5)
+			star_solve(st, x, 5, 0, ihh);
+		else
+			star_solve(st, x, st->ng, 0, ihh);
 	}
+}
+
+void mls_star_lambda_out(const mls_star *st)
+{
+	for (int ch = 0; ch < st->nch; ch++)
+		for (int r = 0; r < st->ng; r++)
+			for (int l = 0; l < MLS_LANES; l++)
+				*st->lambda[ch * MLS_LANES + l][r] = st->c[ch].lam[r][l];
 }
 
 /* ---- direct rows ---------------------------------------------------------- */
 
+#define mv3(r, R, p) mv3_((r), M3V(R), (p))
+
 /* r = R p, R the same for every lane (the hub) or a lane each */
-static inline __attribute__((always_inline)) void mv3(V r[3], V R[3][3], const V p[3])
+static inline __attribute__((always_inline)) void mv3_(V r[3], const V R[3][3], const V p[3])
 {
 	for (int a = 0; a < 3; a++)
 		r[a] = R[a][0] * p[0] + R[a][1] * p[1] + R[a][2] * p[2];
@@ -373,74 +523,56 @@ static inline __attribute__((always_inline)) void hub_frame(const eng_body *hb, 
 	}
 }
 
-static inline __attribute__((always_inline)) void
-leaf_frame(const eng_world *w, const mls_star *st, int ch, V R[3][3], V x[3], V v[3], V om[3])
-{
-	const int i0 = ch * MLS_LANES;
-	const eng_body *b0 = &w->body[st->leaf[i0]], *b1 = &w->body[st->leaf[i0 + 1]],
-	               *b2 = &w->body[st->leaf[i0 + 2]], *b3 = &w->body[st->leaf[i0 + 3]];
-	for (int a = 0; a < 3; a++) {
-		for (int b = 0; b < 3; b++)
-			R[a][b] = (V){b0->R[a][b], b1->R[a][b], b2->R[a][b], b3->R[a][b]};
-		x[a] = (V){b0->x[a], b1->x[a], b2->x[a], b3->x[a]};
-		v[a] = (V){b0->v[a], b1->v[a], b2->v[a], b3->v[a]};
-		om[a] = (V){b0->w[a], b1->w[a], b2->w[a], b3->w[a]};
-	}
-}
-
-/* the slide travel of row r in each lane (0 where the row does not slide) */
-static inline __attribute__((always_inline)) void slide_of(const eng_world *w,
-                                                           const mls_star *st, int ch, int r,
-                                                           double back_s, V *sp, V *sv)
-{
-	for (int l = 0; l < MLS_LANES; l++) {
-		int i = ch * MLS_LANES + l;
-		double p = 0.0, v = 0.0;
-		if (st->slides[i][r]) {
-			const eng_joint *j = &w->joint[st->joint[i][r]];
-			p = j->slide_pos - back_s * j->slide_vel;
-			v = j->slide_vel;
-		}
-		(*sp)[l] = p;
-		(*sv)[l] = v;
-	}
-}
-
 /* The distance row of constraint.c (row_distance), lane by lane: with
  * d = P_leaf - P_hub the leaf's block is (d, r_leaf x d) / L and the hub's
  * -(d, r_hub x d) / L whichever end is the joint's body a (d changes sign
- * with the order, and so does each block: the same values). */
+ * with the order, and so does each block: the same values). A row none of
+ * whose lanes slides skips the slide terms (they are zeros). */
 static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_star *st,
                                                             const int ng)
 {
 	const eng_body *hb = &w->body[st->hub];
 	const double h = w->def.dt_s, ih = 1.0 / h;
 	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
+	/* the slides' travel and rate, values at the end of the step */
+	for (int n = 0; n < st->nslide; n++) {
+		const int i = st->slide_i[n], r = st->slide_r[n];
+		const eng_joint *j = &w->joint[st->joint[i][r]];
+		st->c[i / MLS_LANES].sp[r][i % MLS_LANES] = j->slide_pos;
+		st->c[i / MLS_LANES].sv[r][i % MLS_LANES] = j->slide_vel;
+	}
 	V Rh[3][3], xh[3], vh[3], wh[3];
 	hub_frame(hb, Rh, xh, vh, wh);
 	for (int ch = 0; ch < st->nch; ch++) {
 		mls_star_chunk *c = &st->c[ch];
-		V Rl[3][3], xl[3], vl[3], wl[3];
-		leaf_frame(w, st, ch, Rl, xl, vl, wl);
 		for (int r = 0; r < ng; r++) {
-			V sp, sv, p[3], rh[3], rl[3], t[3], u[3], d[3], dd[3];
-			slide_of(w, st, ch, r, h, &sp, &sv);
-			for (int k = 0; k < 3; k++)
-				p[k] = c->ph[r][k] + sp * c->us[r][k];
-			mv3(rh, Rh, p);
-			mv3(u, Rh, c->us[r]);
-			cross3v(t, wh, rh);
+			V rh[3], rl[3], t[3], d[3], dd[3];
 			V Ph[3], Pdh[3], Pl[3], Pdl[3];
-			for (int k = 0; k < 3; k++) {
-				Ph[k] = xh[k] + rh[k];
-				Pdh[k] = vh[k] + t[k];
-				Pdh[k] += sv * u[k];
+			if (st->row_slides[ch][r]) {
+				V sp = c->sp[r] - h * c->sv[r], sv = c->sv[r], p[3], u[3];
+				for (int k = 0; k < 3; k++)
+					p[k] = c->ph[r][k] + sp * c->us[r][k];
+				mv3(rh, Rh, p);
+				mv3(u, Rh, c->us[r]);
+				cross3v(t, wh, rh);
+				for (int k = 0; k < 3; k++) {
+					Ph[k] = xh[k] + rh[k];
+					Pdh[k] = vh[k] + t[k];
+					Pdh[k] += sv * u[k];
+				}
+			} else {
+				mv3(rh, Rh, c->ph[r]);
+				cross3v(t, wh, rh);
+				for (int k = 0; k < 3; k++) {
+					Ph[k] = xh[k] + rh[k];
+					Pdh[k] = vh[k] + t[k];
+				}
 			}
-			mv3(rl, Rl, c->pl[r]);
-			cross3v(t, wl, rl);
+			mv3(rl, c->pR, c->pl[r]);
+			cross3v(t, c->pw, rl);
 			for (int k = 0; k < 3; k++) {
-				Pl[k] = xl[k] + rl[k];
-				Pdl[k] = vl[k] + t[k];
+				Pl[k] = c->px[k] + rl[k];
+				Pdl[k] = c->pv[k] + t[k];
 				d[k] = Pl[k] - Ph[k];
 				dd[k] = Pdl[k] - Pdh[k];
 			}
@@ -462,58 +594,12 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 	}
 }
 
-/* eng_joint_phi of constraint.c for the direct rows, lane by lane */
-static inline __attribute__((always_inline)) void
-star_phi(const eng_world *w, mls_star *st, double *viol, int *worst, const int ng)
-{
-	const eng_body *hb = &w->body[st->hub];
-	V Rh[3][3], xh[3], vh[3], wh[3];
-	hub_frame(hb, Rh, xh, vh, wh);
-	double v = 0.0;
-	int wj = -1;
-	for (int ch = 0; ch < st->nch; ch++) {
-		mls_star_chunk *c = &st->c[ch];
-		V Rl[3][3], xl[3], vl[3], wl[3];
-		leaf_frame(w, st, ch, Rl, xl, vl, wl);
-		for (int r = 0; r < ng; r++) {
-			V sp, sv, p[3], rh[3], rl[3], d[3];
-			slide_of(w, st, ch, r, 0.0, &sp, &sv);
-			for (int k = 0; k < 3; k++)
-				p[k] = c->ph[r][k] + sp * c->us[r][k];
-			mv3(rh, Rh, p);
-			mv3(rl, Rl, c->pl[r]);
-			for (int k = 0; k < 3; k++)
-				d[k] = (xl[k] + rl[k]) - (xh[k] + rh[k]);
-			const V L = c->len[r];
-			V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 / L;
-			c->cr[r] = -ph;
-			for (int l = 0; l < MLS_LANES; l++) {
-				double a = fabs(ph[l]);
-				if (!(a <= v)) {
-					v = a;
-					wj = st->joint[ch * MLS_LANES + l][r];
-				}
-			}
-		}
-	}
-	*viol = v;
-	*worst = wj;
-}
-
 MLS_CLONES void mls_star_rows(eng_world *w, mls_star *st)
 {
 	if (st->ng == 5)
 		star_rows(w, st, 5);
 	else
 		star_rows(w, st, st->ng);
-}
-
-MLS_CLONES void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst)
-{
-	if (st->ng == 5)
-		star_phi(w, st, viol, worst, 5);
-	else
-		star_phi(w, st, viol, worst, st->ng);
 }
 
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6])
@@ -528,28 +614,43 @@ void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b,
 
 /* ---- integration of the leaves -------------------------------------------- */
 
+/* eng_joint_phi of constraint.c for the chunk's direct rows at the new
+ * positions, lane by lane: cr = -Phi, and the lanes' largest |Phi| */
+static inline __attribute__((always_inline)) void chunk_phi(mls_star *st, int ch, const V Rh[3][3],
+                                                            const V xh[3], V *vm, const int ng)
+{
+	mls_star_chunk *c = &st->c[ch];
+	for (int r = 0; r < ng; r++) {
+		V rh[3], rl[3], d[3];
+		if (st->row_slides[ch][r]) {
+			V sp = c->sp[r] - 0.0 * c->sv[r], p[3];
+			for (int k = 0; k < 3; k++)
+				p[k] = c->ph[r][k] + sp * c->us[r][k];
+			mv3(rh, Rh, p);
+		} else {
+			mv3(rh, Rh, c->ph[r]);
+		}
+		mv3(rl, c->pR, c->pl[r]);
+		for (int k = 0; k < 3; k++)
+			d[k] = (c->px[k] + rl[k]) - (xh[k] + rh[k]);
+		const V L = c->len[r];
+		V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 / L;
+		c->cr[r] = -ph;
+		V a = vabs(ph);
+		*vm = vsel(~(a <= *vm), a, *vm);
+	}
+}
+
 static inline __attribute__((always_inline)) void
-star_integrate(eng_world *w, const mls_star *st, const double *x, const int projection)
+star_integrate(eng_world *w, mls_star *st, const int projection, double *viol, const int ng)
 {
 	const double h = w->def.dt_s, ih = 1.0 / h;
+	V Rh[3][3], xh[3], vh[3], wh[3], vm = splat(0.0);
+	if (!projection && viol)
+		hub_frame(&w->body[st->hub], Rh, xh, vh, wh);
 	for (int ch = 0; ch < st->nch; ch++) {
-		const int i0 = ch * MLS_LANES;
-		eng_body *bd[MLS_LANES];
-		const double *a[MLS_LANES];
-		for (int l = 0; l < MLS_LANES; l++) {
-			bd[l] = &w->body[st->leaf[i0 + l]];
-			a[l] = x + st->leaf_off[i0 + l];
-		}
-		V A[6], P[3], Vl[3], W[3], q[4];
-		for (int k = 0; k < 6; k++)
-			A[k] = (V){a[0][k], a[1][k], a[2][k], a[3][k]};
-		for (int k = 0; k < 3; k++) {
-			P[k] = (V){bd[0]->x[k], bd[1]->x[k], bd[2]->x[k], bd[3]->x[k]};
-			Vl[k] = (V){bd[0]->v[k], bd[1]->v[k], bd[2]->v[k], bd[3]->v[k]};
-			W[k] = (V){bd[0]->w[k], bd[1]->w[k], bd[2]->w[k], bd[3]->w[k]};
-		}
-		for (int k = 0; k < 4; k++)
-			q[k] = (V){bd[0]->q[k], bd[1]->q[k], bd[2]->q[k], bd[3]->q[k]};
+		mls_star_chunk *c = &st->c[ch];
+		V *A = c->a, *P = c->px, *Vl = c->pv, *W = c->pw, *q = c->pq;
 		V dth[3];
 		if (!projection) { /* as eng_mls_step's loop for one body */
 			for (int k = 0; k < 3; k++) {
@@ -577,7 +678,7 @@ star_integrate(eng_world *w, const mls_star *st, const double *x, const int proj
 		V n = splat(0.0);
 		for (int k = 0; k < 4; k++)
 			n += q[k] * q[k];
-		n = 1.0 / (V){sqrt(n[0]), sqrt(n[1]), sqrt(n[2]), sqrt(n[3])};
+		n = 1.0 / vsqrt(n);
 		for (int k = 0; k < 4; k++)
 			q[k] *= n;
 		if (projection)
@@ -586,7 +687,8 @@ star_integrate(eng_world *w, const mls_star *st, const double *x, const int proj
 				W[k] += ih * A[3 + k];
 			}
 		/* eng_quat_to_rot */
-		V qw = q[0], qx = q[1], qy = q[2], qz = q[3], R[3][3];
+		V qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+		V(*R)[3] = c->pR;
 		R[0][0] = 1 - 2 * (qy * qy + qz * qz);
 		R[0][1] = 2 * (qx * qy - qw * qz);
 		R[0][2] = 2 * (qx * qz + qw * qy);
@@ -596,41 +698,94 @@ star_integrate(eng_world *w, const mls_star *st, const double *x, const int proj
 		R[2][0] = 2 * (qx * qz - qw * qy);
 		R[2][1] = 2 * (qy * qz + qw * qx);
 		R[2][2] = 1 - 2 * (qx * qx + qy * qy);
-		for (int l = 0; l < MLS_LANES; l++) {
-			eng_body *b = bd[l];
-			for (int k = 0; k < 3; k++) {
-				b->x[k] = P[k][l];
-				b->v[k] = Vl[k][l];
-				b->w[k] = W[k][l];
-			}
-			for (int k = 0; k < 4; k++)
-				b->q[k] = q[k][l];
-			for (int r = 0; r < 3; r++)
-				for (int c = 0; c < 3; c++)
-					b->R[r][c] = R[r][c][l];
-		}
+		if (!projection && viol)
+			chunk_phi(st, ch, M3V(Rh), xh, &vm, ng);
+	}
+	if (!projection && viol) {
+		double v = 0.0;
+		for (int l = 0; l < MLS_LANES; l++)
+			if (!(vm[l] <= v))
+				v = vm[l];
+		*viol = v;
 	}
 }
 
-MLS_CLONES void mls_star_integrate(eng_world *w, const mls_star *st, const double *x,
-                                   int projection)
+MLS_CLONES void mls_star_integrate(eng_world *w, mls_star *st, int projection, double *viol)
 {
 	if (projection)
-		star_integrate(w, st, x, 1);
+		star_integrate(w, st, 1, NULL, st->ng);
+	else if (st->ng == 5)
+		star_integrate(w, st, 0, viol, 5);
 	else
-		star_integrate(w, st, x, 0);
+		star_integrate(w, st, 0, viol, st->ng);
+}
+
+void mls_star_worst(const mls_star *st, double *viol, int *worst)
+{
+	double v = 0.0;
+	int wj = -1;
+	for (int ch = 0; ch < st->nch; ch++)
+		for (int r = 0; r < st->ng; r++)
+			for (int l = 0; l < MLS_LANES; l++) {
+				double a = fabs(st->c[ch].cr[r][l]);
+				if (!(a <= v)) {
+					v = a;
+					wj = st->joint[ch * MLS_LANES + l][r];
+				}
+			}
+	*viol = v;
+	*worst = wj;
+}
+
+int mls_star_finite(const mls_star *st)
+{
+	mls_m4 ok = {-1, -1, -1, -1};
+	for (int ch = 0; ch < st->nch; ch++) {
+		const mls_star_chunk *c = &st->c[ch];
+		V s = c->px[0] + c->px[1] + c->px[2] + c->pv[0] + c->pv[1] + c->pv[2] + c->pw[0] +
+		      c->pw[1] + c->pw[2] + c->pq[0];
+		ok &= s - s == splat(0.0);
+	}
+	return all4(ok);
 }
 
 /* ---- the leaves' forces ----------------------------------------------------- */
 
-static inline __attribute__((always_inline)) void star_body_rhs(const eng_world *w,
-                                                                const mls_star *st, double *x)
+static inline __attribute__((always_inline)) void star_body_rhs(const eng_world *w, mls_star *st)
 {
 	const double *g = w->def.gravity_m_s2;
 	for (int ch = 0; ch < st->nch; ch++) {
-		const mls_star_chunk *c = &st->c[ch];
-		V R[3][3], xl[3], vl[3], om[3], u[3], t[3], Iw[3], gy[3];
-		leaf_frame(w, st, ch, R, xl, vl, om);
+		mls_star_chunk *c = &st->c[ch];
+		const int i0 = ch * MLS_LANES;
+		const eng_body *b0 = &w->body[st->leaf[i0]], *b1 = &w->body[st->leaf[i0 + 1]],
+		               *b2 = &w->body[st->leaf[i0 + 2]], *b3 = &w->body[st->leaf[i0 + 3]];
+		V F[3], Tq[3], u[3], t[3], Iw[3], gy[3];
+		for (int k = 0; k < 3; k++) {
+			F[k] = (V){b0->f[k], b1->f[k], b2->f[k], b3->f[k]};
+			Tq[k] = (V){b0->t[k], b1->t[k], b2->t[k], b3->t[k]};
+		}
+		const V *om = c->pw;
+		const V(*R)[3] = M3V(c->pR);
+		if (st->lane_forces) {
+			/* the spring, as mls_star_springs would have added it, then the
+			 * rotor's gyroscopic moment as eng_mls_step's loop forms it */
+			for (int k = 0; k < 3; k++) {
+				F[k] += c->sf[k];
+				Tq[k] += c->st[k];
+			}
+		}
+		if (st->lane_rotors) {
+			V ax[3], tc[3];
+			mv3(ax, R, c->rac);
+			V spin = {w->rotor[st->rotor_of[i0]].spin, w->rotor[st->rotor_of[i0 + 1]].spin,
+			          w->rotor[st->rotor_of[i0 + 2]].spin,
+			          w->rotor[st->rotor_of[i0 + 3]].spin};
+			V Wt = spin + (om[0] * ax[0] + om[1] * ax[1] + om[2] * ax[2]);
+			cross3v(tc, om, ax);
+			V s = c->rnis * Wt;
+			for (int k = 0; k < 3; k++)
+				Tq[k] += s * tc[k];
+		}
 		/* I_world w = R I_body R^T w */
 		for (int a = 0; a < 3; a++)
 			u[a] = R[0][a] * om[0] + R[1][a] * om[1] + R[2][a] * om[2];
@@ -638,29 +793,25 @@ static inline __attribute__((always_inline)) void star_body_rhs(const eng_world 
 			t[a] = c->ib[a][0] * u[0] + c->ib[a][1] * u[1] + c->ib[a][2] * u[2];
 		mv3(Iw, R, t);
 		cross3v(gy, om, Iw);
-		for (int l = 0; l < MLS_LANES; l++) {
-			const int i = ch * MLS_LANES + l;
-			const eng_body *bd = &w->body[st->leaf[i]];
-			double *q = x + st->leaf_off[i];
-			for (int k = 0; k < 3; k++) {
-				q[k] = bd->f[k] + bd->m * g[k];
-				q[3 + k] = bd->t[k] - gy[k][l];
-			}
+		for (int k = 0; k < 3; k++) {
+			c->q[k] = F[k] + c->m * g[k];
+			c->q[3 + k] = Tq[k] - gy[k];
 		}
 	}
 }
 
-MLS_CLONES void mls_star_body_rhs(const eng_world *w, const mls_star *st, double *x)
+MLS_CLONES void mls_star_body_rhs(const eng_world *w, mls_star *st)
 {
-	star_body_rhs(w, st, x);
+	star_body_rhs(w, st);
 }
 
 /* ---- springs ------------------------------------------------------------------ */
 
 /* eng_springs_apply of world.c in lanes: with e the unit vector from the hub
  * end to the leaf end, the spring force F (+ apart) acts as F e on the leaf
- * and -F e on the hub, whichever end is the spring's body a. */
-static inline __attribute__((always_inline)) void star_springs(eng_world *w, const mls_star *st)
+ * and -F e on the hub, whichever end is the spring's body a. With lane
+ * forces the leaf's part stays in the lanes (mls_star_body_rhs adds it). */
+static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls_star *st)
 {
 	eng_body *hb = &w->body[st->hub];
 	V Rh[3][3], xh[3], vh[3], wh[3];
@@ -669,19 +820,18 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, con
 	V E[MLS_STAR_CH][3], RH[MLS_STAR_CH][3], RL[MLS_STAR_CH][3];
 	for (int ch = 0; ch < st->nch; ch++) {
 		const mls_star_chunk *c = &st->c[ch];
-		V Rl[3][3], xl[3], vl[3], wl[3], t[3], d[3], dv[3];
-		leaf_frame(w, st, ch, Rl, xl, vl, wl);
+		V t[3], d[3], dv[3];
 		mv3(RH[ch], Rh, c->sph);
-		mv3(RL[ch], Rl, c->spl);
+		mv3(RL[ch], c->pR, c->spl);
 		cross3v(t, wh, RH[ch]);
 		V th[3] = {t[0], t[1], t[2]};
-		cross3v(t, wl, RL[ch]);
+		cross3v(t, c->pw, RL[ch]);
 		for (int k = 0; k < 3; k++) {
-			d[k] = (xl[k] + RL[ch][k]) - (xh[k] + RH[ch][k]);
-			dv[k] = (vl[k] + t[k]) - (vh[k] + th[k]);
+			d[k] = (c->px[k] + RL[ch][k]) - (xh[k] + RH[ch][k]);
+			dv[k] = (c->pv[k] + t[k]) - (vh[k] + th[k]);
 		}
 		V l = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-		l = (V){sqrt(l[0]), sqrt(l[1]), sqrt(l[2]), sqrt(l[3])};
+		l = vsqrt(l);
 		V il = 1.0 / l;
 		for (int k = 0; k < 3; k++)
 			E[ch][k] = d[k] * il;
@@ -696,6 +846,7 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, con
 	eng_couples_add(w, len, F);
 	double fh[3] = {0, 0, 0}, th[3] = {0, 0, 0};
 	for (int ch = 0; ch < st->nch; ch++) {
+		mls_star_chunk *c = &st->c[ch];
 		V f = {F[st->spring_of[ch * MLS_LANES]], F[st->spring_of[ch * MLS_LANES + 1]],
 		       F[st->spring_of[ch * MLS_LANES + 2]], F[st->spring_of[ch * MLS_LANES + 3]]};
 		V fl[3], tl[3], tq[3];
@@ -703,11 +854,18 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, con
 			fl[k] = E[ch][k] * f;
 		cross3v(tl, RL[ch], fl);
 		cross3v(tq, RH[ch], fl); /* the hub's, negated below */
-		for (int ln = 0; ln < MLS_LANES; ln++) {
-			eng_body *b = &w->body[st->leaf[ch * MLS_LANES + ln]];
+		if (st->lane_forces) {
 			for (int k = 0; k < 3; k++) {
-				b->f[k] += fl[k][ln];
-				b->t[k] += tl[k][ln];
+				c->sf[k] = fl[k];
+				c->st[k] = tl[k];
+			}
+		} else {
+			for (int ln = 0; ln < MLS_LANES; ln++) {
+				eng_body *b = &w->body[st->leaf[ch * MLS_LANES + ln]];
+				for (int k = 0; k < 3; k++) {
+					b->f[k] += fl[k][ln];
+					b->t[k] += tl[k][ln];
+				}
 			}
 		}
 		for (int k = 0; k < 3; k++) {
@@ -721,7 +879,7 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, con
 	}
 }
 
-MLS_CLONES void mls_star_springs(eng_world *w, const mls_star *st)
+MLS_CLONES void mls_star_springs(eng_world *w, mls_star *st)
 {
 	star_springs(w, st);
 }

@@ -23,6 +23,9 @@ typedef long long mls_m4 __attribute__((vector_size(MLS_LANES * sizeof(long long
 
 /* one chunk of MLS_LANES leaves, structure of arrays (lane = leaf) */
 typedef struct mls_star_chunk {
+	/* the leaves' state, kept here across steps (the master copy on the
+	 * star path; the eng_body structs get it after every step) */
+	mls_v4 px[3], pq[4], pv[3], pw[3], pR[3][3];
 	mls_v4 jl[MLS_STAR_ROWS][6]; /* the rows' Jacobian on the leaf */
 	mls_v4 jh[MLS_STAR_ROWS][6]; /* and on the hub */
 	mls_v4 y[MLS_STAR_ROWS][6];  /* M_leaf^-1 jl^T, row by row */
@@ -30,15 +33,22 @@ typedef struct mls_star_chunk {
 	mls_v4 id[MLS_STAR_ROWS];               /* 1 / d */
 	mls_v4 x[MLS_STAR_ROWS][6];             /* G^-1 jh */
 	mls_v4 ibinv[3][3], ib[3][3];           /* I_body^-1, I_body (set at finalize) */
-	mls_v4 im, ma[6];                       /* 1/m, I_world^-1 (xx xy xz yy yz zz) */
+	mls_v4 m, im, ma[6];                    /* m, 1/m, I_world^-1 (xx xy xz yy yz zz) */
 	mls_v4 u[6], z[MLS_STAR_ROWS];          /* solve: M^-1 Q, G^-1 (jl u - c) */
+	mls_v4 q[6];                            /* the leaves' generalised forces */
+	mls_v4 a[6];                            /* the solve's accelerations (or dq) */
+	mls_v4 lam[MLS_STAR_ROWS];              /* multipliers of the step */
 	/* direct rows (all distance links, any sliding end on the hub) */
 	mls_v4 ph[MLS_STAR_ROWS][3], us[MLS_STAR_ROWS][3]; /* hub end, slide axis (hub axes) */
 	mls_v4 pl[MLS_STAR_ROWS][3];                       /* leaf end (leaf axes) */
 	mls_v4 len[MLS_STAR_ROWS], ilen[MLS_STAR_ROWS];
+	mls_v4 sp[MLS_STAR_ROWS], sv[MLS_STAR_ROWS]; /* slide travel and rate (0: fixed end) */
 	mls_v4 cr[MLS_STAR_ROWS]; /* the rows' right-hand side for the next solve */
 	/* springs: one per leaf, hub end and leaf end (body axes) */
 	mls_v4 sph[3], spl[3], sk, sc, sl0, spre;
+	mls_v4 sf[3], st[3]; /* the spring's force and moment on the leaf (lane forces) */
+	/* rotors: one per leaf, its axis (leaf axes) and -I_spin (lane forces) */
+	mls_v4 rac[3], rnis;
 } mls_star_chunk;
 
 typedef struct mls_star {
@@ -47,42 +57,69 @@ typedef struct mls_star {
 	int ng;  /* rows per group */
 	int hub;
 	int hub_off;
+	int stale; /* the eng_body structs were written: reload the lanes */
 	int leaf[MLS_STAR_LEAF];
 	int leaf_off[MLS_STAR_LEAF];
 	int row[MLS_STAR_LEAF][MLS_STAR_ROWS];     /* global row */
 	int row_off[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* its multiplier in the solve vector */
 	int leaf_a[MLS_STAR_LEAF][MLS_STAR_ROWS];  /* the leaf is the joint's body a */
 	int joint[MLS_STAR_LEAF][MLS_STAR_ROWS];   /* the row's joint */
+	double *lambda[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the row's multiplier in its joint */
 	int direct; /* rows computed here, in lanes (w->row is not filled) */
 	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
+	int row_slides[MLS_STAR_CH][MLS_STAR_ROWS]; /* some lane of the chunk's row slides */
+	int nslide;
+	short slide_i[MLS_STAR_LEAF * MLS_STAR_ROWS], slide_r[MLS_STAR_LEAF * MLS_STAR_ROWS];
 	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
 	char is_leaf[ENG_MAX_BODIES];
-	int springs;                   /* every spring joins the hub and one leaf, in lanes */
+	int springs;                  /* every spring joins the hub and one leaf, in lanes */
 	int spring_of[MLS_STAR_LEAF]; /* the leaf's spring */
+	/* lane forces: springs in lanes and one rotor per leaf; the springs' and
+	 * the rotors' gyroscopic moments on the leaves stay in the lanes */
+	int lane_forces;
+	int lane_rotors; /* lane forces with rotors */
+	int rotor_of[MLS_STAR_LEAF];
 	mls_star_chunk c[MLS_STAR_CH];
-	double k[6][6]; /* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T */
+	/* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T; L strictly lower, by
+	 * columns (rows 0-3, 4-7; zeros on and above the diagonal) */
+	mls_v4 kc[6][2];
 	double kid[6];
 } mls_star;
 
-/* Numeric factorisation for the step (rows in w->row, world inertia of the
- * hub in Iw_hub). 0, or a core error naming the singular constraint. */
+/* The leaves' state: eng_body structs -> lanes (when stale), lanes ->
+ * eng_body structs (after every step). */
+void mls_star_load(eng_world *w, mls_star *st);
+void mls_star_publish(eng_world *w, const mls_star *st);
+/* Numeric factorisation for the step (rows in w->row unless direct, world
+ * inertia of the hub in Iw_hub). 0, or a core error naming the singular
+ * constraint. */
 int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_err *e);
-/* x (the general path's node-vector layout) <- K^-1 x; with direct rows
- * the rows' right-hand side comes from the chunks' cr, not from x. */
-void mls_star_solve(mls_star *st, double *x);
+/* The solve: the hub's part of x (the general path's node-vector layout)
+ * and the leaves' generalised forces (chunks' q; projection: 0) <- K^-1;
+ * the leaves' result in the chunks' a, the multipliers in lam (projection:
+ * lam += ihh mu). The rows' right-hand side comes from the chunks' cr with
+ * direct rows, else from x. */
+void mls_star_solve(mls_star *st, double *x, int projection, double ihh);
 /* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi. */
 void mls_star_rows(eng_world *w, mls_star *st);
-/* Direct rows at the end of the step: cr = -Phi; the largest |Phi| and its
- * joint. */
-void mls_star_phi(const eng_world *w, mls_star *st, double *viol, int *worst);
 /* eng_springs_apply (with the couplings) for the springs in lanes. */
-void mls_star_springs(eng_world *w, const mls_star *st);
-/* The leaves' generalised forces into x: f + m g and t - w x I_world w. */
-void mls_star_body_rhs(const eng_world *w, const mls_star *st, double *x);
-/* Semi-implicit Euler of the leaves (projection = 0: v += h a, x += h v,
- * q by h w; 1: the projection's dq, velocities by dq / h), from the solve
- * vector x, in lanes; massless.c steps the hub. */
-void mls_star_integrate(eng_world *w, const mls_star *st, const double *x, int projection);
+void mls_star_springs(eng_world *w, mls_star *st);
+/* The leaves' generalised forces into the chunks' q: f + m g and
+ * t - w x I_world w (with lane forces, the springs' and the rotors'). */
+void mls_star_body_rhs(const eng_world *w, mls_star *st);
+/* Semi-implicit Euler of the leaves in lanes (projection = 0: v += h a,
+ * x += h v, q by h w, then with direct rows cr = -Phi at the new
+ * positions, its largest |Phi| into *viol; 1: the projection's dq,
+ * velocities by dq / h), from the chunks' a; massless.c steps the hub
+ * first. */
+void mls_star_integrate(eng_world *w, mls_star *st, int projection, double *viol);
+/* After a failed violation check: the largest |Phi| and its joint, in the
+ * order of the general path's scan. */
+void mls_star_worst(const mls_star *st, double *viol, int *worst);
+/* 1 when every leaf's state is finite. */
+int mls_star_finite(const mls_star *st);
+/* The multipliers into the joints (eng_joint.lambda). */
+void mls_star_lambda_out(const mls_star *st);
 /* The Jacobian of global row `row` on body a (on_b = 0) or b, direct rows. */
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6]);
 

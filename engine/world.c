@@ -412,6 +412,8 @@ void eng_body_set_state(eng_world *w, int body, const eng_body_state *s)
 	v3_copy(b->w, s->omega_rad_s);
 	if (w->kind == ENG_ODE)
 		eng_ode_set_state(w, body);
+	else
+		eng_mls_state_changed(w);
 }
 
 void eng_point_world(const eng_world *w, int body, const double p[3], double out[3])
