@@ -312,8 +312,9 @@ static void star_plan(eng_world *w, eng_mls *s)
 			c->sp[r][l] = c->sv[r][l] = 0.0;
 			if (j->slides) {
 				st->row_slides[i / MLS_LANES][r] = 1;
-				st->slide_i[st->nslide] = (short)i;
-				st->slide_r[st->nslide++] = (short)r;
+				st->slide_j[st->nslide] = j;
+				st->slide_sp[st->nslide] = &c->sp[r][l];
+				st->slide_sv[st->nslide++] = &c->sv[r][l];
 			}
 			for (int k = 0; k < 3; k++) {
 				c->ph[r][k][l] = ph[k];
@@ -1153,10 +1154,19 @@ int eng_mls_step(eng_world *w, core_err *e)
 		if (!mls_star_finite(st))
 			return fail_diverged(w, e, -1, NAN);
 		mls_star_publish(w, st);
-		mls_star_lambda_out(st);
+		if (!direct)
+			mls_star_lambda_out(st);
 	}
 	clear_accumulators(w);
 	return 0;
+}
+
+double eng_mls_lambda(const eng_world *w, const eng_joint *j, int r)
+{
+	const eng_mls *s = w->mls;
+	if (s->star.on && s->star.direct)
+		return mls_star_row_lambda(&s->star, j->row0 + r);
+	return j->lambda[r];
 }
 
 void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6])

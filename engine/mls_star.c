@@ -216,7 +216,8 @@ static inline __attribute__((always_inline)) void ldl_solve(const mls_star_chunk
  * X = G^-1 J_h, and the chunk's part of the hub's Schur complement (S,
  * lower triangle, 21 entries). ng is a constant where this is inlined. */
 static inline __attribute__((always_inline)) int
-chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err *e)
+chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const int first,
+             core_err *e)
 {
 	mls_star_chunk *c = &st->c[ch];
 	const int i0 = ch * MLS_LANES;
@@ -293,12 +294,18 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, core_err
 		for (int r = 0; r < ng; r++)
 			c->x[r][k] = t[r];
 	}
-	/* S += J_h^T X (lower triangle) */
+	/* S += J_h^T X (lower triangle; the first chunk's first row sets it:
+	 * p for 0 + p, the same but for the sign of an exact zero) */
 	int n = 0;
 	for (int a = 0; a < 6; a++)
 		for (int b = 0; b <= a; b++, n++)
-			for (int r = 0; r < ng; r++)
-				S[n] += c->jh[r][a] * c->x[r][b];
+			for (int r = 0; r < ng; r++) {
+				const V p = c->jh[r][a] * c->x[r][b];
+				if (first && r == 0)
+					S[n] = p;
+				else
+					S[n] += p;
+			}
 	return 0;
 }
 
@@ -366,13 +373,12 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
                                                              core_err *e)
 {
 	V S[24];
-	for (int n = 0; n < 24; n++)
-		S[n] = splat(0.0);
-	for (int ch = 0; ch < st->nch; ch++) {
-		int r = chunk_factor(w, st, ch, S, ng, e);
-		if (r < 0)
-			return r;
-	}
+	S[21] = S[22] = S[23] = splat(0.0);
+	int rc = chunk_factor(w, st, 0, S, ng, 1, e);
+	for (int ch = 1; ch < st->nch && rc == 0; ch++)
+		rc = chunk_factor(w, st, ch, S, ng, 0, e);
+	if (rc < 0)
+		return rc;
 	/* the hub: M_h + S, then L diag(kd) L^T (positive definite) */
 	double sum[24];
 	for (int n = 0; n < 24; n += 4) {
@@ -482,6 +488,12 @@ MLS_CLONES void mls_star_solve(mls_star *st, double *x, int projection, double i
 	}
 }
 
+double mls_star_row_lambda(const mls_star *st, int row)
+{
+	const int i = st->row_leaf[row];
+	return st->c[i / MLS_LANES].lam[st->row_r[row]][i % MLS_LANES];
+}
+
 void mls_star_lambda_out(const mls_star *st)
 {
 	for (int ch = 0; ch < st->nch; ch++)
@@ -536,10 +548,8 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
 	/* the slides' travel and rate, values at the end of the step */
 	for (int n = 0; n < st->nslide; n++) {
-		const int i = st->slide_i[n], r = st->slide_r[n];
-		const eng_joint *j = &w->joint[st->joint[i][r]];
-		st->c[i / MLS_LANES].sp[r][i % MLS_LANES] = j->slide_pos;
-		st->c[i / MLS_LANES].sv[r][i % MLS_LANES] = j->slide_vel;
+		*st->slide_sp[n] = st->slide_j[n]->slide_pos;
+		*st->slide_sv[n] = st->slide_j[n]->slide_vel;
 	}
 	V Rh[3][3], xh[3], vh[3], wh[3];
 	hub_frame(hb, Rh, xh, vh, wh);

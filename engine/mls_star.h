@@ -69,7 +69,9 @@ typedef struct mls_star {
 	int slides[MLS_STAR_LEAF][MLS_STAR_ROWS]; /* the hub end slides (direct rows) */
 	int row_slides[MLS_STAR_CH][MLS_STAR_ROWS]; /* some lane of the chunk's row slides */
 	int nslide;
-	short slide_i[MLS_STAR_LEAF * MLS_STAR_ROWS], slide_r[MLS_STAR_LEAF * MLS_STAR_ROWS];
+	const eng_joint *slide_j[MLS_STAR_LEAF * MLS_STAR_ROWS]; /* a sliding row's joint */
+	double *slide_sp[MLS_STAR_LEAF * MLS_STAR_ROWS];         /* its lane of sp, sv */
+	double *slide_sv[MLS_STAR_LEAF * MLS_STAR_ROWS];
 	short row_leaf[ENG_MAX_ROWS], row_r[ENG_MAX_ROWS];
 	char is_leaf[ENG_MAX_BODIES];
 	int springs;                  /* every spring joins the hub and one leaf, in lanes */
@@ -118,8 +120,11 @@ void mls_star_integrate(eng_world *w, mls_star *st, int projection, double *viol
 void mls_star_worst(const mls_star *st, double *viol, int *worst);
 /* 1 when every leaf's state is finite. */
 int mls_star_finite(const mls_star *st);
-/* The multipliers into the joints (eng_joint.lambda). */
+/* The multipliers into the joints (eng_joint.lambda; rows from w->row). */
 void mls_star_lambda_out(const mls_star *st);
+/* The multiplier of global row `row` of the last step (direct rows: they
+ * stay in the lanes). */
+double mls_star_row_lambda(const mls_star *st, int row);
 /* The Jacobian of global row `row` on body a (on_b = 0) or b, direct rows. */
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6]);
 

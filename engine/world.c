@@ -626,7 +626,7 @@ double eng_joint_drive_force_n(const eng_world *w, int joint)
 	if (w->kind == ENG_ODE)
 		return eng_ode_drive_force(w, joint);
 	/* the drive row's force on b is -J_b^T lambda = -u lambda */
-	return -j->lambda[5];
+	return -eng_mls_lambda(w, j, 5);
 }
 
 double eng_joint_position(const eng_world *w, int joint)
@@ -706,7 +706,7 @@ void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_wo
 		for (int r = 0; r < j->nrows; r++) {
 			double jj[6];
 			eng_mls_row_jacobian(w, j->row0 + r, on_b, jj);
-			double l = j->lambda[r];
+			double l = eng_mls_lambda(w, j, r);
 			for (int k = 0; k < 3; k++) {
 				f[k] -= jj[k] * l;
 				t[k] -= jj[3 + k] * l;

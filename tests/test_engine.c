@@ -996,7 +996,7 @@ static void set3(double r[3], double x, double y, double z)
  * axle coupled (an anti-roll bar), one link of each front leaf sliding on
  * the hub (a tie rod on the rack). dup >= 0: leaf dup's fifth link repeats
  * its first (a redundant constraint). */
-static eng_world *star_world(int general, int dup, int *hub, int leaf[4])
+static eng_world *star_world(int general, int dup, int rotors, int *hub, int leaf[4])
 {
 	eng_world_def d = eng_default_world_def();
 	d.dt_s = 1e-3;
@@ -1067,6 +1067,21 @@ static eng_world *star_world(int general, int dup, int *hub, int leaf[4])
 		sp.damping_n_s_m = 2e3;
 		sp.preload_n = 2500.0;
 		spring[c] = eng_spring_add(w, &sp, &e);
+		if (rotors) { /* a wheel on each leaf: the rotors' moments in lanes */
+			eng_rotor_def ro = eng_default_rotor_def();
+			ro.name = "wheel";
+			ro.carrier = leaf[c];
+			set3(ro.centre_m, b.pos_m[0], b.pos_m[1] + 0.1 * sy, 0.0);
+			set3(ro.axis, 0.05, 1.0, 0.02 * sy);
+			ro.mass_kg = 12.0;
+			ro.spin_inertia_kg_m2 = 0.9;
+			ro.tilt_inertia_kg_m2 = 0.5;
+			ro.spin_rad_s = 40.0 + 5.0 * c;
+			if (eng_rotor_add(w, &ro, &e) < 0) {
+				printf("rotor: %s\n", e.msg);
+				return NULL;
+			}
+		}
 	}
 	eng_spring_couple(w, spring[0], spring[1], 1.5e4, &e);
 	return w;
@@ -1088,15 +1103,32 @@ static void star_state(const eng_world *w, const int *ids, int n, double *out)
 /* The star path solves the same system as the general block elimination:
  * 3 s of forced motion (gravity, rack travel, forces at the leaves, a
  * moment on the hub) agree to round-off, multipliers included. */
-static int star_path_matches_general(void)
+static int star_matches_general(int rotors)
 {
 	eng_world *w[2];
 	int hub[2], leaf[2][4];
 	for (int g = 0; g < 2; g++)
-		ENSURE((w[g] = star_world(g, -1, &hub[g], leaf[g])));
+		ENSURE((w[g] = star_world(g, -1, rotors, &hub[g], leaf[g])));
 	double worst_x = 0.0, worst_l = 0.0, lmax = 0.0;
 	core_err e;
 	for (int n = 0; n < 3000; n++) {
+		if (n == 1500) /* a state set from outside: the star reloads its lanes */
+			for (int g = 0; g < 2; g++) {
+				eng_body_state ls;
+				eng_body_get_state(w[g], leaf[g][1], &ls);
+				ls.vel_m_s[2] += 0.05;
+				ls.omega_rad_s[0] -= 0.1;
+				eng_body_set_state(w[g], leaf[g][1], &ls);
+			}
+		for (int g = 0; g < 2 && rotors; g++)
+			for (int c = 0; c < 4; c++) {
+				double t = n * 1e-3, f[3] = {-400.0 * cos(t + c), 900.0 * sin(2.0 * t), 0.0};
+				double at[3], m[3] = {0.0, 0.0, 30.0 * sin(t)};
+				eng_rotor_centre(w[g], c, at);
+				at[2] -= 0.3;
+				eng_rotor_add_force_at(w[g], c, f, at, m);
+				eng_rotor_add_drive_torque(w[g], c, 50.0 * cos(t + c));
+			}
 		double t = n * 1e-3, s = 0.02 * sin(2.0 * CORE_PI * 0.7 * t);
 		for (int g = 0; g < 2; g++) {
 			for (int c = 0; c < 2; c++)
@@ -1136,8 +1168,8 @@ static int star_path_matches_general(void)
 	eng_info in[2];
 	for (int g = 0; g < 2; g++)
 		eng_world_info(w[g], &in[g]);
-	printf("star vs general over 3 s: state %.3g, link forces %.3g of %.3g N; star %d/%d\n",
-	       worst_x, worst_l, lmax, in[0].star, in[1].star);
+	printf("star vs general over 3 s%s: state %.3g, link forces %.3g of %.3g N; star %d/%d\n",
+	       rotors ? " with rotors" : "", worst_x, worst_l, lmax, in[0].star, in[1].star);
 	ENSURE(in[0].star == 1 && in[1].star == 0);
 	ENSURE(lmax > 1000.0); /* the links carry load */
 	ENSURE(worst_x < 1e-9);
@@ -1147,13 +1179,18 @@ static int star_path_matches_general(void)
 	return 0;
 }
 
+static int star_path_matches_general(void)
+{
+	return star_matches_general(0) || star_matches_general(1);
+}
+
 /* A redundant link in one corner of the star is named, as on the general
  * path, and the state is kept. */
 static int star_singular_constraint_named(void)
 {
 	for (int g = 0; g < 2; g++) {
 		int hub, leaf[4];
-		eng_world *w = star_world(g, 2, &hub, leaf);
+		eng_world *w = star_world(g, 2, 0, &hub, leaf);
 		ENSURE(w);
 		eng_body_state before, after;
 		eng_body_get_state(w, leaf[2], &before);
