@@ -170,6 +170,7 @@ typedef struct eng_rotor {
 	double m, Is, It;
 	double spin, angle;
 	double torque; /* axial torque accumulator (massless) */
+	double cw[3], aw[3]; /* centre and axis, world, when w->rotor_world (massless) */
 	int ode_body;  /* ODE: wheel body index and hinge joint */
 	int ode_joint;
 } eng_rotor;
@@ -194,6 +195,7 @@ struct eng_world {
 	int nb, nj, ns, nr, nrot, ncp;
 	int nrows;
 	int drive_start; /* massless: driving rows evaluated at the start of the step */
+	int rotor_world; /* massless: the rotors' cw, aw hold their carriers' state */
 	eng_body body[ENG_MAX_BODIES];
 	eng_joint joint[ENG_MAX_JOINTS];
 	eng_spring spring[ENG_MAX_SPRINGS];

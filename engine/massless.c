@@ -366,8 +366,10 @@ static void star_plan(eng_world *w, eng_mls *s)
 		}
 		mls_star_chunk *c = &st->c[i / MLS_LANES];
 		st->rotor_of[i] = found;
-		for (int k = 0; k < 3; k++)
+		for (int k = 0; k < 3; k++) {
 			c->rac[k][i % MLS_LANES] = w->rotor[found].ac[k];
+			c->rpc[k][i % MLS_LANES] = w->rotor[found].pc[k];
+		}
 		c->rnis[i % MLS_LANES] = -w->rotor[found].Is;
 	}
 	st->lane_rotors = st->lane_forces && w->nrot > 0;
@@ -922,6 +924,7 @@ static void restore_state(eng_world *w)
 		w->rotor[i].angle = s->sangle[i];
 	}
 	s->star.stale = 1;
+	w->rotor_world = 0;
 	clear_accumulators(w);
 }
 
@@ -929,6 +932,7 @@ void eng_mls_state_changed(eng_world *w)
 {
 	if (w->mls)
 		w->mls->star.stale = 1;
+	w->rotor_world = 0;
 }
 
 static void rows_all(eng_world *w)
@@ -1154,6 +1158,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 		if (!mls_star_finite(st))
 			return fail_diverged(w, e, -1, NAN);
 		mls_star_publish(w, st);
+		w->rotor_world = st->lane_rotors;
 		if (!direct)
 			mls_star_lambda_out(st);
 	}

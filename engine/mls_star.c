@@ -102,6 +102,25 @@ static inline int s3(int a, int b)
 	return ix[a][b];
 }
 
+#define mv3(r, R, p) mv3_((r), M3V(R), (p))
+
+/* r = R p, R the same for every lane (the hub) or a lane each */
+static inline __attribute__((always_inline)) void mv3_(V r[3], const V R[3][3], const V p[3])
+{
+	for (int a = 0; a < 3; a++)
+		r[a] = R[a][0] * p[0] + R[a][1] * p[1] + R[a][2] * p[2];
+}
+
+static inline __attribute__((always_inline)) void cross3v(V r[3], const V a[3], const V b[3])
+{
+	V x = a[1] * b[2] - a[2] * b[1];
+	V y = a[2] * b[0] - a[0] * b[2];
+	V z = a[0] * b[1] - a[1] * b[0];
+	r[0] = x;
+	r[1] = y;
+	r[2] = z;
+}
+
 /* ---- the leaves' state ----------------------------------------------------- */
 
 /* x, q, v, w and R of an eng_body are 22 doubles in a row */
@@ -172,6 +191,21 @@ static inline __attribute__((always_inline)) void star_publish(eng_world *w, con
 		put4(p, 12 * d, c->pw[2], c->pR[0][0], c->pR[0][1], c->pR[0][2]);
 		put4(p, 16 * d, c->pR[1][0], c->pR[1][1], c->pR[1][2], c->pR[2][0]);
 		put4(p, 18 * d, c->pR[1][2], c->pR[2][0], c->pR[2][1], c->pR[2][2]);
+		if (!st->lane_rotors)
+			continue;
+		/* eng_rotor_centre, eng_rotor_axis: x + R pc, R ac */
+		V C[3], A[3];
+		mv3(C, c->pR, c->rpc);
+		mv3(A, c->pR, c->rac);
+		for (int k = 0; k < 3; k++)
+			C[k] = c->px[k] + C[k];
+		for (int l = 0; l < MLS_LANES; l++) {
+			eng_rotor *r = &w->rotor[st->rotor_of[ch * MLS_LANES + l]];
+			for (int k = 0; k < 3; k++) {
+				r->cw[k] = C[k][l];
+				r->aw[k] = A[k][l];
+			}
+		}
 	}
 }
 
@@ -503,25 +537,6 @@ void mls_star_lambda_out(const mls_star *st)
 }
 
 /* ---- direct rows ---------------------------------------------------------- */
-
-#define mv3(r, R, p) mv3_((r), M3V(R), (p))
-
-/* r = R p, R the same for every lane (the hub) or a lane each */
-static inline __attribute__((always_inline)) void mv3_(V r[3], const V R[3][3], const V p[3])
-{
-	for (int a = 0; a < 3; a++)
-		r[a] = R[a][0] * p[0] + R[a][1] * p[1] + R[a][2] * p[2];
-}
-
-static inline __attribute__((always_inline)) void cross3v(V r[3], const V a[3], const V b[3])
-{
-	V x = a[1] * b[2] - a[2] * b[1];
-	V y = a[2] * b[0] - a[0] * b[2];
-	V z = a[0] * b[1] - a[1] * b[0];
-	r[0] = x;
-	r[1] = y;
-	r[2] = z;
-}
 
 static inline __attribute__((always_inline)) void hub_frame(const eng_body *hb, V R[3][3],
                                                             V x[3], V v[3], V om[3])

@@ -49,6 +49,7 @@ typedef struct mls_star_chunk {
 	mls_v4 sf[3], st[3]; /* the spring's force and moment on the leaf (lane forces) */
 	/* rotors: one per leaf, its axis (leaf axes) and -I_spin (lane forces) */
 	mls_v4 rac[3], rnis;
+	mls_v4 rpc[3]; /* and its centre (leaf axes) */
 } mls_star_chunk;
 
 typedef struct mls_star {
@@ -89,7 +90,8 @@ typedef struct mls_star {
 } mls_star;
 
 /* The leaves' state: eng_body structs -> lanes (when stale), lanes ->
- * eng_body structs (after every step). */
+ * eng_body structs (after every step; with lane rotors also the rotors'
+ * centres and axes, world: eng_rotor cw, aw). */
 void mls_star_load(eng_world *w, mls_star *st);
 void mls_star_publish(eng_world *w, const mls_star *st);
 /* Numeric factorisation for the step (rows in w->row unless direct, world

@@ -509,6 +509,10 @@ void eng_body_add_torque(eng_world *w, int body, const double t_nm[3])
 void eng_rotor_axis(const eng_world *w, int rotor, double axis_world[3])
 {
 	const eng_rotor *r = &w->rotor[rotor];
+	if (w->rotor_world) {
+		v3_copy(axis_world, r->aw);
+		return;
+	}
 	m3_mul_v(axis_world, w->body[r->carrier].R, r->ac);
 }
 
@@ -517,6 +521,10 @@ void eng_rotor_centre(const eng_world *w, int rotor, double c_world[3])
 	const eng_rotor *r = &w->rotor[rotor];
 	if (w->kind == ENG_ODE) {
 		v3_copy(c_world, w->body[r->ode_body].x);
+		return;
+	}
+	if (w->rotor_world) {
+		v3_copy(c_world, r->cw);
 		return;
 	}
 	eng_point_world(w, r->carrier, r->pc, c_world);
