@@ -170,6 +170,7 @@ typedef struct eng_rotor {
 	double m, Is, It;
 	double spin, angle;
 	double torque; /* axial torque accumulator (massless) */
+	double cw[3], aw[3]; /* centre and axis, world, when w->rotor_world (massless) */
 	int ode_body;  /* ODE: wheel body index and hinge joint */
 	int ode_joint;
 } eng_rotor;
@@ -194,6 +195,7 @@ struct eng_world {
 	int nb, nj, ns, nr, nrot, ncp;
 	int nrows;
 	int drive_start; /* massless: driving rows evaluated at the start of the step */
+	int rotor_world; /* massless: the rotors' cw, aw hold their carriers' state */
 	eng_body body[ENG_MAX_BODIES];
 	eng_joint joint[ENG_MAX_JOINTS];
 	eng_spring spring[ENG_MAX_SPRINGS];
@@ -231,10 +233,16 @@ void eng_mls_destroy(eng_world *w);
 int eng_mls_finalize(eng_world *w, core_err *e);
 int eng_mls_step(eng_world *w, core_err *e);
 void eng_mls_springs(eng_world *w);
+/* An eng_body struct was written from outside the step (the star path
+ * reloads its lanes). */
+void eng_mls_state_changed(eng_world *w);
 int eng_mls_star_on(const eng_world *w);
 /* The Jacobian of constraint row `row` on the joint's body a (on_b = 0) or b,
  * as the last step formed it. */
 void eng_mls_row_jacobian(const eng_world *w, int row, int on_b, double j[6]);
+/* The multiplier of row r of joint j in the last step (seed 000 eq. 3);
+ * read through here, not eng_joint.lambda (the star path keeps it). */
+double eng_mls_lambda(const eng_world *w, const eng_joint *j, int r);
 
 /* ode.c */
 int eng_ode_create(eng_world *w, core_err *e);

@@ -412,6 +412,8 @@ void eng_body_set_state(eng_world *w, int body, const eng_body_state *s)
 	v3_copy(b->w, s->omega_rad_s);
 	if (w->kind == ENG_ODE)
 		eng_ode_set_state(w, body);
+	else
+		eng_mls_state_changed(w);
 }
 
 void eng_point_world(const eng_world *w, int body, const double p[3], double out[3])
@@ -507,6 +509,10 @@ void eng_body_add_torque(eng_world *w, int body, const double t_nm[3])
 void eng_rotor_axis(const eng_world *w, int rotor, double axis_world[3])
 {
 	const eng_rotor *r = &w->rotor[rotor];
+	if (w->rotor_world) {
+		v3_copy(axis_world, r->aw);
+		return;
+	}
 	m3_mul_v(axis_world, w->body[r->carrier].R, r->ac);
 }
 
@@ -515,6 +521,10 @@ void eng_rotor_centre(const eng_world *w, int rotor, double c_world[3])
 	const eng_rotor *r = &w->rotor[rotor];
 	if (w->kind == ENG_ODE) {
 		v3_copy(c_world, w->body[r->ode_body].x);
+		return;
+	}
+	if (w->rotor_world) {
+		v3_copy(c_world, r->cw);
 		return;
 	}
 	eng_point_world(w, r->carrier, r->pc, c_world);
@@ -624,7 +634,7 @@ double eng_joint_drive_force_n(const eng_world *w, int joint)
 	if (w->kind == ENG_ODE)
 		return eng_ode_drive_force(w, joint);
 	/* the drive row's force on b is -J_b^T lambda = -u lambda */
-	return -j->lambda[5];
+	return -eng_mls_lambda(w, j, 5);
 }
 
 double eng_joint_position(const eng_world *w, int joint)
@@ -704,7 +714,7 @@ void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_wo
 		for (int r = 0; r < j->nrows; r++) {
 			double jj[6];
 			eng_mls_row_jacobian(w, j->row0 + r, on_b, jj);
-			double l = j->lambda[r];
+			double l = eng_mls_lambda(w, j, r);
 			for (int k = 0; k < 3; k++) {
 				f[k] -= jj[k] * l;
 				t[k] -= jj[3 + k] * l;
