@@ -18,34 +18,16 @@
  */
 #include "commands.h"
 
-#include <dlfcn.h>
 #include <ode/ode.h>
-#include <stdio.h>
-#include <stdlib.h>
 
 #ifndef STEERLAB_ODE_SONAME
 #define STEERLAB_ODE_SONAME "libode.so"
 #endif
 
-/* A missing library is an installation fault: say which, and stop. */
 static void *ode_sym(const char *name)
 {
 	static void *lib;
-	if (!lib) {
-		lib = dlopen(STEERLAB_ODE_SONAME, RTLD_NOW | RTLD_LOCAL);
-		if (!lib) {
-			fprintf(stderr, "steerlab: the ODE engine needs %s: %s\n",
-			        STEERLAB_ODE_SONAME, dlerror());
-			exit(CLI_FAIL);
-		}
-	}
-	void *f = dlsym(lib, name);
-	if (!f) {
-		fprintf(stderr, "steerlab: %s has no %s: %s\n", STEERLAB_ODE_SONAME, name,
-		        dlerror());
-		exit(CLI_FAIL);
-	}
-	return f;
+	return cli_lazy_sym(&lib, STEERLAB_ODE_SONAME, "the ODE engine", name);
 }
 
 /* name params: resolved on the first call, then forwarded (args) */

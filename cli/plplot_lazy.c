@@ -16,35 +16,16 @@
  */
 #include "commands.h"
 
-#include <dlfcn.h>
 #include <plplot.h>
-#include <stdio.h>
-#include <stdlib.h>
 
 #ifndef STEERLAB_PLPLOT_SONAME
 #define STEERLAB_PLPLOT_SONAME "libplplot.so"
 #endif
 
-/* A missing library is an installation fault: say which, and stop (the
- * traces a command writes come before its plots). */
 static void *plplot_sym(const char *name)
 {
 	static void *lib;
-	if (!lib) {
-		lib = dlopen(STEERLAB_PLPLOT_SONAME, RTLD_NOW | RTLD_LOCAL);
-		if (!lib) {
-			fprintf(stderr, "steerlab: drawing a plot needs %s: %s\n",
-			        STEERLAB_PLPLOT_SONAME, dlerror());
-			exit(CLI_FAIL);
-		}
-	}
-	void *f = dlsym(lib, name);
-	if (!f) {
-		fprintf(stderr, "steerlab: %s has no %s: %s\n", STEERLAB_PLPLOT_SONAME, name,
-		        dlerror());
-		exit(CLI_FAIL);
-	}
-	return f;
+	return cli_lazy_sym(&lib, STEERLAB_PLPLOT_SONAME, "drawing a plot", name);
 }
 
 /* name params: resolved on the first call, then forwarded (args) */

@@ -1,0 +1,28 @@
+/*
+ * The symbol lookup of the libraries steerlab loads on first use
+ * (plplot_lazy.c, ode_lazy.c).
+ */
+#include "commands.h"
+
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+/* A missing library is an installation fault: say which and what needed it
+ * (the traces a command writes come before its plots), and stop. */
+void *cli_lazy_sym(void **lib, const char *soname, const char *needed_by, const char *name)
+{
+	if (!*lib) {
+		*lib = dlopen(soname, RTLD_NOW | RTLD_LOCAL);
+		if (!*lib) {
+			fprintf(stderr, "steerlab: %s needs %s: %s\n", needed_by, soname, dlerror());
+			exit(CLI_FAIL);
+		}
+	}
+	void *f = dlsym(*lib, name);
+	if (!f) {
+		fprintf(stderr, "steerlab: %s has no %s: %s\n", soname, name, dlerror());
+		exit(CLI_FAIL);
+	}
+	return f;
+}
