@@ -142,6 +142,9 @@ static int timing_explained(const session *s, uint32_t expected, char *why, size
 	       strstr(s->out, "steerlab drive: FAULT ");
 }
 
+/* set by normal_end when the guest's timing faults ended the session */
+static int cut_by_timing;
+
 /* A normal session ends with exit 0 (the `expected` faults only: the
  * e-stop), or with exit 1 for the guest's timing. */
 static int normal_end(const session *s, uint32_t expected)
@@ -150,6 +153,7 @@ static int normal_end(const session *s, uint32_t expected)
 	if (s->rc == 0 && !(s->faults & ~expected))
 		return 0;
 	if (timing_explained(s, expected, why, sizeof why)) {
+		cut_by_timing = 1;
 		printf("note: timing faults in the emulated guest (%s) ended the torque at row "
 		       "%zu; "
 		       "the torque stayed zero from there\n",
@@ -377,7 +381,18 @@ static int check_odrive(size_t n)
 }
 
 /* The uinput wheel's log (tests/uinput_wheel.c): uploads, plays, erases. */
-static int check_ff(void)
+/* The guest's timing faults ended the session before the torque faded in
+ * (half a second of rows at the suite's 100 Hz): no torque to look for. */
+static int cut_before_fade_in(const session *s)
+{
+	return cut_by_timing && s->first_fault < 50;
+}
+
+/* The wheel's force-feedback log. The torque must have streamed to the wheel
+ * unless the guest's timing faults cut the session before the torque faded
+ * in (half a second of rows at the suite's 100 Hz); in every case the force
+ * ends at zero and the effect is stopped. */
+static int check_ff(const session *s)
 {
 	const char *log = slurp("ff");
 	if (!log)
@@ -407,7 +422,11 @@ static int check_ff(void)
 	printf("wheel: %d FF uploads (%d non-zero, |level| up to %d), last level before the "
 	       "erase %d, stopped %s, erased %s\n",
 	       uploads, nonzero, maxabs, last_level, stopped ? "yes" : "no", erased ? "yes" : "no");
-	if (nonzero < 3)
+	if (nonzero < 3 && cut_before_fade_in(s))
+		printf("note: the timing faults came at row %zu, before the torque faded in: "
+		       "its streaming is not checked in this run, its stop is\n",
+		       s->first_fault + 1);
+	else if (nonzero < 3)
 		return fail("the torque did not stream to the wheel (%d non-zero uploads)",
 		            nonzero);
 	if (last_level != 0)
@@ -461,7 +480,7 @@ int main(int argc, char **argv)
 		}
 	} else if (!strcmp(sc, "evdev")) {
 		g_name = "evdev";
-		rc = load(&s) || normal_end(&s, BIT(F_ESTOP)) || check_ff();
+		rc = load(&s) || normal_end(&s, BIT(F_ESTOP)) || check_ff(&s);
 		size_t estop = s.t ? s.t->n_samples : 0;
 		for (size_t i = 0; !rc && i < s.t->n_samples && estop == s.t->n_samples; i++)
 			if ((uint32_t)s.flt[i] & BIT(F_ESTOP))
@@ -497,7 +516,7 @@ int main(int argc, char **argv)
 				          amax / CORE_DEG, want / CORE_DEG);
 			else if (thr != 1.0)
 				rc = fail("throttle peaks at %g, the pedal was pressed fully", thr);
-			else if (!(tmax > 0.05) || tmax > 2.5 + 1e-9)
+			else if ((!(tmax > 0.05) && !cut_before_fade_in(&s)) || tmax > 2.5 + 1e-9)
 				rc = fail("|motor_torque| peaks at %g N·m, expected within (0.05, "
 				          "2.5]",
 				          tmax);

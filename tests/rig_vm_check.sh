@@ -28,7 +28,8 @@ drive() {
 
 # A session that ended on faults the guest's timing explains (rig_vm_check
 # --timing: deadline misses, late samples, heartbeats lost in a stall of the
-# loop) is run once more, its first output kept as .out.1; the host's check
+# loop) is run once more (the evdev session up to twice more), the earlier
+# output kept as .out.1 (.out.2); the host's check
 # accepts such faults either way, as long as the torque was zero from the
 # faulted period on.
 timing_only() { # NAME
@@ -72,8 +73,9 @@ can_session cia402 cia402 5
 can_session odrive odrive 3
 can_session cia402_hb_loss cia402 5 --fault lost-heartbeat@2.5
 
-# evdev: a fresh uinput wheel for each attempt, then drive on its event node
-for attempt in 1 2; do
+# evdev: a fresh uinput wheel for each attempt (three: the emulated guest's
+# timing faults end a session most often here), then drive on its event node
+for attempt in 1 2 3; do
 	rm -f "$out/evdev.node"
 	chrt -f 90 "$wheel" "$out/evdev.node" "$out/evdev.ff" 60 >"$out/evdev.sim" 2>&1 &
 	w=$!
@@ -101,9 +103,9 @@ for attempt in 1 2; do
 	kill "$w" 2>/dev/null
 	wait "$w" 2>/dev/null
 	echo "evdev: attempt $attempt: drive exit $rc"
-	[ $attempt -eq 1 ] && timing_only evdev || break
-	mv "$out/evdev.out" "$out/evdev.out.1"
-	mv "$out/evdev.ff" "$out/evdev.ff.1"
+	[ $attempt -lt 3 ] && timing_only evdev || break
+	mv "$out/evdev.out" "$out/evdev.out.$attempt"
+	mv "$out/evdev.ff" "$out/evdev.ff.$attempt"
 done
 exit 0
 }
