@@ -311,8 +311,7 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 {
 	double angle_k = 0.0, f_rack = 0.0;
 	if (angle)
-		angle_k = in->sw_angle0_rad +
-		          (in->sw_angle1_rad - in->sw_angle0_rad) * (double)k / (double)in->n;
+		angle_k = steer_substep_angle(in, k);
 	if (!kingpin) {
 		const double tau = s->def.rack.gain_m_rad;
 		f_rack = in->rack_force_n + steer_rack_stop_force(in, tau * st->th3, tau * st->w3);

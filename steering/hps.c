@@ -160,13 +160,12 @@ int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_ou
 	const int angle = s->fast.mode == STEER_DRIVE_ANGLE;
 	const int rack_feedback = s->fast.feedback == STEER_FEEDBACK_RACK_FORCE;
 	const int n = in->n;
-	const double a0 = in->sw_angle0_rad, a1 = in->sw_angle1_rad;
 	steer_input si;
 	memset(&si, 0, sizeof si);
 	si.sw_rate_rad_s = in->sw_rate_rad_s;
 	si.driver_torque_nm = in->driver_torque_nm;
 	for (int k = 1; k <= n; k++) {
-		si.sw_angle_rad = a0 + (a1 - a0) * (double)k / (double)n;
+		si.sw_angle_rad = steer_substep_angle(in, k);
 		if (rack_feedback)
 			si.rack_force_n =
 			        in->rack_force_n + steer_rack_stop_force(in, s->q[2], s->qd[2]);

@@ -423,6 +423,13 @@ int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_ou
                        int *failed);
 
 /* The rack's end stops of steer_substeps_input at the rack's travel x and speed v. */
+/* steer_substeps: the steering-wheel angle of sub-step k of n, linear from a0 to a1 */
+static inline double steer_substep_angle(const steer_substeps_input *in, int k)
+{
+	return in->sw_angle0_rad +
+	       (in->sw_angle1_rad - in->sw_angle0_rad) * (double)k / (double)in->n;
+}
+
 static inline double steer_rack_stop_force(const steer_substeps_input *in, double x, double v)
 {
 	const double xm = in->stop_travel_m;

@@ -305,11 +305,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 	v->info.bodies = mi.eng.bodies;
 	v->info.constraints = mi.eng.constraints;
 	v->info.system_size = mi.eng.dae_size;
-	read_state(v);
-	veh_mb_chassis_state cs;
-	double rack_force_n;
-	veh_mb_read_back(v->mb, &cs, v->ws, &rack_force_n);
-	memcpy(v->prev_vel_w, cs.vel_m_s, sizeof v->prev_vel_w);
+	read_state(v); /* also the velocity the first step's acceleration starts from */
 	v->st.ax_mps2 = v->st.ay_mps2 = 0.0;
 	*out = v;
 	return CORE_OK;
