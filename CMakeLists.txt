@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(steerlab VERSION 0.1.0 LANGUAGES C)
+# C throughout; C++ only for core/dtoa.cc, the shim to std::to_chars.
+project(steerlab VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -11,8 +12,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # Deterministic floating point: same inputs, same bits (STYLE.md).
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wmissing-prototypes
-	-ffp-contract=off -fno-fast-math)
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow
+	$<$<COMPILE_LANGUAGE:C>:-Wmissing-prototypes> -ffp-contract=off -fno-fast-math)
 add_compile_definitions(_POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
 
 option(STEERLAB_SANITIZE "Build with ASan and UBSan" OFF)

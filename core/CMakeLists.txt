@@ -1,8 +1,8 @@
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 
-# steerlab_core_rt: everything but the parameter files. It depends on libc
-# and libm alone, so the real-time code (haptics) links statically into the
-# programs that run in the CAN test VM.
+# steerlab_core_rt: everything but the parameter files and the CSV writer.
+# It depends on libc and libm alone, so the real-time code (haptics) links
+# statically into the programs that run in the CAN test VM.
 add_library(steerlab_core_rt STATIC
 	core.c
 	units.c
@@ -15,10 +15,18 @@ add_library(steerlab_core_rt STATIC
 target_include_directories(steerlab_core_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(steerlab_core_rt PUBLIC ${M_LIB})
 
-# steerlab_core: the above plus parameter files on libconfig.
+# steerlab_core: the above plus parameter files on libconfig and the CSV
+# writer, whose digits come from the C++ library's std::to_chars through the
+# C shim dtoa.cc, the one C++ file (it needs the C++ runtime, which the
+# static VM programs do without).
 add_library(steerlab_core STATIC
 	params.c
+	csv_write.c
+	dtoa.cc
 )
+set_target_properties(steerlab_core PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
+	CXX_EXTENSIONS OFF)
+set_source_files_properties(dtoa.cc PROPERTIES COMPILE_OPTIONS "-fno-exceptions;-fno-rtti")
 target_link_libraries(steerlab_core PUBLIC steerlab_core_rt PkgConfig::LIBCONFIG)
 
 # What core costs (docs/BENCHMARKS.md, ## core): not a test.

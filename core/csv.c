@@ -1,18 +1,15 @@
 /*
- * The measurement-file reader and writer (shared/measurement-format.md).
+ * The measurement-file reader (shared/measurement-format.md); the writer is
+ * csv_write.c.
  *
- * Reader: `# key: value` lines before the header are metadata; the header
- * names every column `quantity_unit`; values are converted to SI on load;
- * empty cells and `nan` stay NaN. Every refusal names the file and line, and
- * the column or row where it applies.
+ * `# key: value` lines before the header are metadata; the header names
+ * every column `quantity_unit`; values are converted to SI on load; empty
+ * cells and `nan` stay NaN. Every refusal names the file and line, and the
+ * column or row where it applies.
  *
- * Writer: each channel in its own unit, with the fewest digits (9 where a
- * short decimal was meant, else 17, at worst 21 or 25) whose reading gives
- * back the stored SI double bit for bit.
- *
- * Why long double: a channel in SI units reads with strtod and writes with
- * %.17g at most, exact both ways. For a scaled unit (deg, kph, ...) no double
- * y need exist with y * scale == x: where scale * ulp(y) > ulp(x) the
+ * Why long double: a channel in SI units reads with strtod, exact both ways
+ * with the writer's shortest digits. For a scaled unit (deg, kph, ...) no
+ * double y need exist with y * scale == x: where scale * ulp(y) > ulp(x) the
  * products skip some doubles. So the reader parses a scaled cell with
  * strtold and scales in long double, rounding to double once; the writer
  * then always finds a decimal (at worst 21-25 digits) that lands on x. On
@@ -20,6 +17,7 @@
  */
 #include "trace.h"
 #include "core_internal.h"
+#include "csv_internal.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -67,9 +65,8 @@ static int split_cells(char *line, char **cells, int cap)
 	}
 }
 
-/* A cell in SI: empty or nan -> NaN; otherwise a finite number times the
- * unit's scale (sc, long double). */
-static int parse_cell(const char *s, long double sc, double *out)
+/* csv_internal.h: the writer reads its candidates back through this too. */
+int core_csv_parse_cell(const char *s, long double sc, double *out)
 {
 	if (!*s || !strcasecmp(s, "nan")) {
 		*out = NAN;
@@ -209,7 +206,7 @@ static int read_stream(FILE *f, const char *path, tr_trace *t, core_err *e)
 			break;
 		}
 		for (int i = 0; i < nc; i++) {
-			if (parse_cell(cells[i], sc[i], &vals[i]) != 0) {
+			if (core_csv_parse_cell(cells[i], sc[i], &vals[i]) != 0) {
 				r = core_errorf(e, CORE_EPARSE,
 				                "%s:%d: column %d (%s_%s): '%.*s' is not a number",
 				                path, lineno, i + 1, t->ch[i].quantity,
@@ -265,113 +262,5 @@ int tr_read_csv(const char *path, tr_trace **out, core_err *e)
 		return r;
 	}
 	*out = t;
-	return CORE_OK;
-}
-
-static int reads_back(const char *buf, long double sc, double x)
-{
-	double v;
-	return parse_cell(buf, sc, &v) == 0 && v == x;
-}
-
-/* x (SI) in the channel's unit, as the shortest tried decimal that reads
- * back to x. */
-/* A %.17g rendering whose 10th-15th significant digits are all 0 or all 9
- * is a short decimal plus binary noise (0.10000000000000001): worth trying
- * %.9g. Any other rendering is already as short as %g makes it. */
-static int looks_short(const char *buf)
-{
-	char d[24];
-	int n = 0;
-	for (const char *p = buf; *p && *p != 'e' && n < 20; p++) {
-		if (*p >= '0' && *p <= '9' && (n > 0 || *p != '0'))
-			d[n++] = *p;
-	}
-	if (n < 17)
-		return 0;
-	for (int i = 10; i < 15; i++)
-		if (d[i] != d[9] || (d[9] != '0' && d[9] != '9'))
-			return 0;
-	return 1;
-}
-
-static void format_value(char *buf, size_t cap, double x, double scale, long double sc)
-{
-	char s9[24];
-	if (sc == 1.0L) {
-		snprintf(buf, cap, "%.17g", x);
-		if (looks_short(buf)) {
-			snprintf(s9, sizeof s9, "%.9g", x);
-			if (strtod(s9, NULL) == x)
-				snprintf(buf, cap, "%s", s9);
-		}
-		return;
-	}
-	double y = x / scale;
-	snprintf(buf, cap, "%.17g", y);
-	if (reads_back(buf, sc, x)) {
-		if (looks_short(buf)) {
-			snprintf(s9, sizeof s9, "%.9g", y);
-			if (reads_back(s9, sc, x))
-				snprintf(buf, cap, "%s", s9);
-		}
-		return;
-	}
-	double up = y, dn = y;
-	for (int k = 0; k < 2; k++) {
-		up = nextafter(up, INFINITY);
-		dn = nextafter(dn, -INFINITY);
-		snprintf(buf, cap, "%.17g", up);
-		if (reads_back(buf, sc, x))
-			return;
-		snprintf(buf, cap, "%.17g", dn);
-		if (reads_back(buf, sc, x))
-			return;
-	}
-	long double w = (long double)x / sc;
-	snprintf(buf, cap, "%.21Lg", w);
-	if (reads_back(buf, sc, x))
-		return;
-	snprintf(buf, cap, "%.25Lg", w);
-}
-
-int tr_write_csv_stream(const tr_trace *t, FILE *f)
-{
-	CORE_ASSERT(t && f);
-	for (int i = 0; i < t->n_meta; i++)
-		fprintf(f, "# %s: %s\n", t->meta[i].key, t->meta[i].value);
-	for (int i = 0; i < t->n_channels; i++)
-		fprintf(f, "%s%s_%s", i ? "," : "", t->ch[i].quantity, t->ch[i].unit);
-	fputc('\n', f);
-	char buf[48];
-	long double sc[TR_MAX_CHANNELS];
-	for (int i = 0; i < t->n_channels; i++)
-		sc[i] = core_unit_scale_ld(t->ch[i].unit);
-	for (size_t k = 0; k < t->n_samples; k++) {
-		for (int i = 0; i < t->n_channels; i++) {
-			double v = t->ch[i].v[k];
-			if (i)
-				fputc(',', f);
-			if (isnan(v))
-				continue; /* a gap stays a gap: an empty cell */
-			format_value(buf, sizeof buf, v, t->ch[i].scale_to_si, sc[i]);
-			fputs(buf, f);
-		}
-		fputc('\n', f);
-	}
-	return ferror(f) ? CORE_EIO : CORE_OK;
-}
-
-int tr_write_csv(const tr_trace *t, const char *path, core_err *e)
-{
-	CORE_ASSERT(t && path);
-	if (t->n_channels == 0)
-		return core_errorf(e, CORE_EINVAL, "%s: trace has no channels", path);
-	FILE *f = fopen(path, "w");
-	if (!f)
-		return core_errorf(e, CORE_EIO, "%s: cannot write: %s", path, strerror(errno));
-	int r = tr_write_csv_stream(t, f);
-	if (fclose(f) != 0 || r != CORE_OK)
-		return core_errorf(e, CORE_EIO, "%s: write failed: %s", path, strerror(errno));
 	return CORE_OK;
 }

@@ -40,3 +40,15 @@ steerlab_add_test_program(test_core
 		csv_garbage_never_crashes
 		params_garbage_never_crashes
 )
+
+# The CSV writer's digits: bit-exact round trip of hard values in every
+# unit, shortest in SI units, never longer than the former writer.
+steerlab_add_test_program(test_core_csv
+	SOURCES test_core_csv.c
+	LIBS steerlab_core
+	CASES
+		csv_hard_values_round_trip
+		csv_consecutive_doubles_round_trip
+		csv_random_values_not_longer
+		csv_short_decimals_written_short
+)
