@@ -22,12 +22,9 @@ int core_dtoa_shortest(double v, char digits[CSV_DTOA_CAP], int *point, int *neg
 	*neg = *s == '-';
 	s += *neg;
 	/* s is "d" or "d.ddd" up to e */
-	int n = 1;
+	int n = e - s > 2 ? (int)(e - s) - 1 : 1;
 	digits[0] = s[0];
-	if (e - s > 2) {
-		n = (int)(e - s) - 1;
-		memcpy(digits + 1, s + 2, (size_t)n - 1);
-	}
+	memcpy(digits + 1, s + 2, 16); /* a fixed copy; what is past n goes */
 	int x = e[2] - '0';
 	for (const char *c = e + 3; c < r.ptr; c++)
 		x = x * 10 + (*c - '0');
