@@ -224,7 +224,7 @@ static int write_check(const tr_trace *t, const char *name, long *chars, long *r
 				}
 				if (sc == 1.0L && significant_digits(s) > 1) {
 					/* shortest: fewer digits do not read back */
-					char g[40];
+					char g[512]; /* %g of up to 17 digits, or 309 of DBL_MAX */
 					snprintf(g, sizeof g, "%.*g", significant_digits(s) - 1, x);
 					if (strtod(g, NULL) == x) {
 						printf("%s_%s row %zu: '%s', but '%s' reads back\n",
