@@ -28,6 +28,13 @@ set_target_properties(steerlab_core PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQU
 	CXX_EXTENSIONS OFF)
 set_source_files_properties(dtoa.cc PROPERTIES COMPILE_OPTIONS "-fno-exceptions;-fno-rtti")
 target_link_libraries(steerlab_core PUBLIC steerlab_core_rt PkgConfig::LIBCONFIG)
+# The C++ runtime linked in, not loaded: std::to_chars is all steerlab takes
+# from it, and loading and relocating libstdc++.so would cost every process
+# some 1.6 M instructions before main (docs/BENCHMARKS.md, ## vehicle: the
+# process start is part of the 10 s maneuver's end-to-end time).
+if(NOT STEERLAB_SANITIZE)
+	target_link_options(steerlab_core INTERFACE -static-libstdc++ -static-libgcc)
+endif()
 
 # What core costs (docs/BENCHMARKS.md, ## core): not a test.
 add_executable(bench_core bench_core.c)
