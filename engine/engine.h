@@ -178,6 +178,8 @@ double eng_joint_rate(const eng_world *w, int joint);
  * or body_a (on_b = 0) during the last step (seed 000 eq. 3). */
 void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_world[3],
                      double f_n[3], double m_nm[3]);
+/* The force part of eng_joint_force alone (the same bits): no moment. */
+void eng_joint_force_only(const eng_world *w, int joint, int on_b, double f_n[3]);
 
 /* ---- force elements -------------------------------------------------- */
 
@@ -227,6 +229,21 @@ void eng_rotor_add_force_at(eng_world *w, int rotor, const double f_n[3], const 
                             const double m_nm[3]);
 /* Drive torque about the axle between carrier and wheel (reacted by the carrier). */
 void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm);
+/* Four rotors' loads in one call: for i = 0..3 in turn,
+ * eng_rotor_add_force_at(rotor[i], f_n[i], p_world[i], m_nm[i]) then
+ * eng_rotor_add_drive_torque(rotor[i], drive_nm[i]), the same sums in the
+ * same order (the same bits); on the massless engine straight into the
+ * accumulators. */
+void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
+                           const double p_world[4][3], const double m_nm[4][3],
+                           const double drive_nm[4]);
+/* A rotor's world state in one call: its centre, the carrier's velocity
+ * there, the axis, the spin (relative to the carrier) and its angle, as
+ * eng_rotor_centre, eng_body_point_velocity of the carrier, eng_rotor_axis,
+ * eng_rotor_spin_rad_s and eng_rotor_angle_rad give them. */
+void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
+                         double centre_vel_m_s[3], double axis[3], double *spin_rad_s,
+                         double *angle_rad);
 double eng_rotor_spin_rad_s(const eng_world *w, int rotor); /* relative to the carrier */
 double eng_rotor_angle_rad(const eng_world *w, int rotor);
 void eng_rotor_set_spin(eng_world *w, int rotor, double spin_rad_s);

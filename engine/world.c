@@ -572,6 +572,68 @@ void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm)
 	eng_body_add_torque(w, r->carrier, t);
 }
 
+void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
+                           const double p_world[4][3], const double m_nm[4][3],
+                           const double drive_nm[4])
+{
+	if (w->kind == ENG_ODE) {
+		for (int i = 0; i < 4; i++) {
+			eng_rotor_add_force_at(w, rotor[i], f_n[i], p_world[i], m_nm[i]);
+			eng_rotor_add_drive_torque(w, rotor[i], drive_nm[i]);
+		}
+		return;
+	}
+	/* eng_rotor_add_force_at and eng_rotor_add_drive_torque of the massless
+	 * engine, operation for operation: the carrier's torque sums the moment
+	 * of the force about its centre of mass, the bearing's moment and the
+	 * drive's reaction, in that order */
+	for (int i = 0; i < 4; i++) {
+		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
+		eng_rotor *r = &w->rotor[rotor[i]];
+		eng_body *b = &w->body[r->carrier];
+		double c[3], a[3], d[3], mc[3], rc[3], t[3], td[3];
+		if (w->rotor_world) {
+			v3_copy(c, r->cw);
+			v3_copy(a, r->aw);
+		} else {
+			eng_point_world(w, r->carrier, r->pc, c);
+			m3_mul_v(a, b->R, r->ac);
+		}
+		const double *f = f_n[i];
+		v3_sub(d, p_world[i], c);
+		v3_cross(mc, d, f);
+		v3_add(mc, mc, m_nm[i]);
+		double ax = v3_dot(a, mc);
+		v3_axpy(mc, -ax, a);
+		v3_sub(rc, c, b->x);
+		v3_cross(t, rc, f);
+		v3_scale(td, a, -drive_nm[i]);
+		r->torque = (r->torque + ax) + drive_nm[i];
+		v3_add(b->f, b->f, f);
+		for (int k = 0; k < 3; k++)
+			b->t[k] = ((b->t[k] + t[k]) + mc[k]) + td[k];
+	}
+}
+
+void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
+                         double centre_vel_m_s[3], double axis[3], double *spin_rad_s,
+                         double *angle_rad)
+{
+	const eng_rotor *r = &w->rotor[rotor];
+	if (w->rotor_world) { /* massless, the carriers' state published */
+		v3_copy(centre_m, r->cw);
+		eng_point_vel(w, r->carrier, centre_m, centre_vel_m_s);
+		v3_copy(axis, r->aw);
+		*spin_rad_s = r->spin;
+	} else {
+		eng_rotor_centre(w, rotor, centre_m);
+		eng_point_vel(w, r->carrier, centre_m, centre_vel_m_s);
+		eng_rotor_axis(w, rotor, axis);
+		*spin_rad_s = eng_rotor_spin_rad_s(w, rotor);
+	}
+	*angle_rad = r->angle;
+}
+
 double eng_rotor_spin_rad_s(const eng_world *w, int rotor)
 {
 	const eng_rotor *r = &w->rotor[rotor];
@@ -735,6 +797,31 @@ void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_wo
 	v3_cross(c, xb, f);
 	v3_copy(f_n, f);
 	v3_add(m_nm, t, c);
+}
+
+void eng_joint_force_only(const eng_world *w, int joint, int on_b, double f_n[3])
+{
+	const eng_joint *j = &w->joint[joint];
+	/* ground: the force on body b reversed (as eng_joint_force) */
+	const int ground = (on_b ? j->b : j->a) == ENG_GROUND;
+	const int side = ground ? 1 : on_b;
+	double f[3] = {0, 0, 0};
+	if (w->kind == ENG_ODE) {
+		double t[3];
+		eng_ode_joint_wrench(w, joint, side, f, t);
+	} else {
+		for (int r = 0; r < j->nrows; r++) {
+			double jj[6];
+			eng_mls_row_jacobian(w, j->row0 + r, side, jj);
+			double l = eng_mls_lambda(w, j, r);
+			for (int k = 0; k < 3; k++)
+				f[k] -= jj[k] * l;
+		}
+	}
+	if (ground)
+		v3_scale(f_n, f, -1.0);
+	else
+		v3_copy(f_n, f);
 }
 
 /* ---- springs --------------------------------------------------------- */

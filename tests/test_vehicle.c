@@ -508,6 +508,125 @@ static int divergence_stops_without_nan(void)
 	return 0;
 }
 
+/* Two multibody vehicles of one file, at speed, the rack moving; loads on
+ * the wheels as the tyres would put them (a force at the contact patch, a
+ * moment about the normal, a drive torque), different at each wheel. */
+static int mb_pair(const char *name, eng_kind kind, veh_mb *mb[2])
+{
+	veh_def d;
+	ENSURE(load(name, &d) == 0);
+	veh_mb_def m;
+	core_err e;
+	core_err_clear(&e);
+	ENSURE(veh_build_mb_def(&d, &m, &e) == 0);
+	for (int k = 0; k < 2; k++) {
+		ENSURE(veh_mb_create(&m, kind, d.dt_s, &mb[k], &e) == 0);
+		veh_mb_set_state_at_rest(mb[k], 15.0);
+	}
+	return 0;
+}
+
+static void wheel_loads(const veh_mb *mb, int step, double f[4][3], double m[4][3], double at[4][3],
+                        double drive[4])
+{
+	veh_wheel_state ws[4];
+	veh_mb_wheel_states(mb, ws);
+	for (int w = 0; w < 4; w++) {
+		double s = sin(0.01 * step + w);
+		f[w][0] = 300.0 * s - 40.0 * w;
+		f[w][1] = -900.0 * s + 0.3;
+		f[w][2] = 2500.0 + 100.0 * w + 50.0 * s;
+		m[w][0] = 0.0;
+		m[w][1] = 0.0;
+		m[w][2] = 15.0 * s;
+		at[w][0] = ws[w].centre_m[0] + 0.01 * s;
+		at[w][1] = ws[w].centre_m[1];
+		at[w][2] = ws[w].centre_m[2] - 0.3;
+		drive[w] = 20.0 * w - 30.0 * s;
+	}
+}
+
+static int same_bits(const double *a, const double *b, int n)
+{
+	return memcmp(a, b, (size_t)n * sizeof *a) == 0;
+}
+
+/* veh_mb_apply_wheel_loads (eng_rotor_add_forces4) is veh_mb_apply_wheel_force
+ * and veh_mb_apply_wheel_torque wheel by wheel, bit for bit, on both engines
+ * and on each vehicle; and veh_mb_read_back gives veh_mb_chassis's,
+ * veh_mb_wheel_states' and veh_mb_rack_force_n's bits. */
+static int batched_loads_and_read_back_match(void)
+{
+	const char *names[] = {"eps_car", "ev", "minivan"};
+	const eng_kind kinds[] = {ENG_MASSLESS, ENG_ODE};
+	for (int vi = 0; vi < 3; vi++)
+		for (int ki = 0; ki < 2; ki++) {
+			veh_mb *mb[2];
+			ENSURE(mb_pair(names[vi], kinds[ki], mb) == 0);
+			core_err e;
+			core_err_clear(&e);
+			for (int i = 0; i < 300; i++) {
+				double rack = 0.01 * sin(0.02 * i), rate = 0.2 * cos(0.02 * i);
+				double f[4][3], m[4][3], at[4][3], drive[4];
+				wheel_loads(mb[0], i, f, m, at, drive);
+				for (int w = 0; w < 4; w++) {
+					veh_mb_apply_wheel_force(mb[0], w, f[w], m[w], at[w]);
+					veh_mb_apply_wheel_torque(mb[0], w, drive[w]);
+				}
+				veh_mb_apply_wheel_loads(mb[1], (const double(*)[3])f,
+				                         (const double(*)[3])m,
+				                         (const double(*)[3])at, drive);
+				for (int k = 0; k < 2; k++) {
+					veh_mb_set_rack(mb[k], rack, rate);
+					ENSURE(veh_mb_step(mb[k], &e) == 0);
+				}
+				veh_mb_chassis_state cs[2];
+				veh_wheel_state ws[2][4], wr[4];
+				veh_mb_step_read rb;
+				for (int k = 0; k < 2; k++) {
+					veh_mb_chassis(mb[k], &cs[k]);
+					veh_mb_wheel_states(mb[k], ws[k]);
+				}
+				ENSURE(same_bits(cs[0].pos_m, cs[1].pos_m, 3));
+				ENSURE(same_bits(cs[0].vel_m_s, cs[1].vel_m_s, 3));
+				ENSURE(same_bits(cs[0].omega_rad_s, cs[1].omega_rad_s, 3));
+				ENSURE(same_bits(&cs[0].rot[0][0], &cs[1].rot[0][0], 9));
+				for (int w = 0; w < 4; w++) {
+					ENSURE(same_bits(ws[0][w].centre_vel_m_s,
+					                 ws[1][w].centre_vel_m_s, 3));
+					ENSURE(same_bits(&ws[0][w].spin_rad_s, &ws[1][w].spin_rad_s,
+					                 1));
+				}
+				/* the read-back against the single getters */
+				veh_mb_read_back(mb[1], &rb, wr);
+				const veh_mb_chassis_state *c = &cs[1];
+				ENSURE(same_bits(rb.pos_m, c->pos_m, 3));
+				ENSURE(same_bits(rb.vel_m_s, c->vel_m_s, 3));
+				ENSURE(same_bits(&rb.rot[0][0], &c->rot[0][0], 9));
+				ENSURE(same_bits(&rb.vx_m_s, &c->vel_body_m_s[0], 1));
+				ENSURE(same_bits(&rb.vy_m_s, &c->vel_body_m_s[1], 1));
+				ENSURE(same_bits(&rb.roll_rad, &c->roll_rad, 1));
+				ENSURE(same_bits(&rb.pitch_rad, &c->pitch_rad, 1));
+				ENSURE(same_bits(&rb.yaw_rad, &c->yaw_rad, 1));
+				ENSURE(same_bits(&rb.yaw_rate_rad_s, &c->yaw_rate_rad_s, 1));
+				ENSURE(same_bits(&rb.sideslip_rad, &c->sideslip_rad, 1));
+				double fr = veh_mb_rack_force_n(mb[1]);
+				ENSURE(same_bits(&rb.rack_force_n, &fr, 1));
+				ENSURE(fabs(fr) > 0.0 || i == 0);
+				for (int w = 0; w < 4; w++) {
+					veh_wheel_state a = ws[1][w], b = wr[w];
+					ENSURE(isnan(b.camber_rad));
+					ENSURE(isfinite(a.camber_rad));
+					a.camber_rad = b.camber_rad = 0.0;
+					ENSURE(memcmp(&a, &b, sizeof a) == 0);
+				}
+			}
+			veh_mb_destroy(mb[0]);
+			veh_mb_destroy(mb[1]);
+		}
+	return 0;
+}
+
 /* A NaN steering input is refused by veh_step, naming it. */
 static int nan_input_refused(void)
 {
@@ -847,6 +966,7 @@ static const test_case cases[] = {
         {"bad_feedback_name", bad_feedback_name},
         {"divergence_stops_without_nan", divergence_stops_without_nan},
         {"nan_input_refused", nan_input_refused},
+        {"batched_loads_and_read_back_match", batched_loads_and_read_back_match},
         {"step_allocates_nothing", step_allocates_nothing},
         {"road_edge_felt", road_edge_felt},
         {"constant_radius_holds_path", constant_radius_holds_path},

@@ -23,6 +23,7 @@ steerlab_add_test_program(test_vehicle
 		bad_feedback_name
 		divergence_stops_without_nan
 		nan_input_refused
+		batched_loads_and_read_back_match
 		step_allocates_nothing
 		road_edge_felt
 		constant_radius_holds_path

@@ -1077,51 +1077,66 @@ static void asin_args(double x, double *y, double *c)
 
 /* One wheel's read-back with the chassis state given, but for its two angles,
  * whose atan2 arguments it leaves in arg: steer (arg[0], arg[1]), camber
- * (arg[2], arg[3]). */
-static void wheel_geometry(const veh_mb *mb, int wheel, const eng_body_state *cs,
-                           veh_wheel_state *o, double arg[4])
+ * (arg[2], arg[3]; with_camber = 0: not formed, o->camber_rad NaN). */
+static inline __attribute__((always_inline)) void wheel_geometry(const veh_mb *mb, int wheel,
+                                                                 const eng_body_state *cs,
+                                                                 veh_wheel_state *o, double arg[4],
+                                                                 const int with_camber)
 {
-	const eng_world *w = mb->w;
-	int ro = mb->rotor[wheel];
-	eng_rotor_centre(w, ro, o->centre_m);
-	eng_body_point_velocity(w, mb->upright[wheel], o->centre_m, o->centre_vel_m_s);
-	eng_rotor_axis(w, ro, o->spin_axis);
+	eng_rotor_get_state(mb->w, mb->rotor[wheel], o->centre_m, o->centre_vel_m_s, o->spin_axis,
+	                    &o->spin_rad_s, &o->spin_angle_rad);
+	const double *a = o->spin_axis;
 	const double z[3] = {0, 0, 1};
-	cross3(o->heading, o->spin_axis, z);
+	cross3(o->heading, a, z);
 	double n = norm3(o->heading);
 	for (int k = 0; k < 3; k++)
 		o->heading[k] /= n;
-	double ac[3], rr[3], lc[3];
-	rot_t_mul(ac, cs->rot, o->spin_axis);
-	arg[0] = -ac[0]; /* steer: atan2(-ac0, ac1) */
-	arg[1] = ac[1];
-	double out_sign = (wheel == VEH_FL || wheel == VEH_RL) ? 1.0 : -1.0;
-	asin_args(-out_sign * o->spin_axis[2], &arg[2], &arg[3]); /* camber */
-	o->spin_rad_s = eng_rotor_spin_rad_s(w, ro);
-	o->spin_angle_rad = eng_rotor_angle_rad(w, ro);
+	const double(*R)[3] = (const double(*)[3])cs->rot;
+	/* steer: atan2(-ac0, ac1) with ac the axis in chassis axes (R^T a) */
+	arg[0] = -(R[0][0] * a[0] + R[1][0] * a[1] + R[2][0] * a[2]);
+	arg[1] = R[0][1] * a[0] + R[1][1] * a[1] + R[2][1] * a[2];
+	if (with_camber) {
+		double out_sign = (wheel == VEH_FL || wheel == VEH_RL) ? 1.0 : -1.0;
+		asin_args(-out_sign * a[2], &arg[2], &arg[3]);
+	} else {
+		o->camber_rad = NAN;
+	}
+	/* the centre's height in chassis axes, from design */
+	double rr[3];
 	sub3(rr, o->centre_m, cs->pos_m);
-	rot_t_mul(lc, cs->rot, rr);
-	o->susp_travel_m = lc[2] - mb->wc_chassis[wheel][2];
+	o->susp_travel_m =
+	        (R[0][2] * rr[0] + R[1][2] * rr[1] + R[2][2] * rr[2]) - mb->wc_chassis[wheel][2];
 }
 
-/* The four wheels; their eight angles four at a time (lane_atan.c: the same
- * bits as k_atan2 one by one). */
-static void wheels_read(const veh_mb *mb, const eng_body_state *cs, veh_wheel_state out[4])
+/* The four wheels; their angles four at a time (lane_atan.c: the same bits
+ * as k_atan2 one by one); the steer angles' atan2 arguments in sy, sx when
+ * not NULL (the caller takes them with three more), else the angles too. */
+static inline __attribute__((always_inline)) void wheels_read(const veh_mb *mb,
+                                                              const eng_body_state *cs,
+                                                              veh_wheel_state out[4], double sy[4],
+                                                              double sx[4], const int with_camber)
 {
-	double sy[4], sx[4], cy[4], cx[4], st[4], cb[4];
+	double ty[4], tx[4], cy[4], cx[4], st[4], cb[4];
+	double *y = sy ? sy : ty, *x = sx ? sx : tx;
 	for (int wl = 0; wl < 4; wl++) {
 		double arg[4];
-		wheel_geometry(mb, wl, cs, &out[wl], arg);
-		sy[wl] = arg[0];
-		sx[wl] = arg[1];
-		cy[wl] = arg[2];
-		cx[wl] = arg[3];
+		wheel_geometry(mb, wl, cs, &out[wl], arg, with_camber);
+		y[wl] = arg[0];
+		x[wl] = arg[1];
+		if (with_camber) {
+			cy[wl] = arg[2];
+			cx[wl] = arg[3];
+		}
 	}
-	veh_k_atan2_4(sy, sx, st);
-	veh_k_atan2_4(cy, cx, cb);
-	for (int wl = 0; wl < 4; wl++) {
-		out[wl].steer_rad = st[wl];
-		out[wl].camber_rad = cb[wl];
+	if (!sy) {
+		veh_k_atan2_4(y, x, st);
+		for (int wl = 0; wl < 4; wl++)
+			out[wl].steer_rad = st[wl];
+	}
+	if (with_camber) {
+		veh_k_atan2_4(cy, cx, cb);
+		for (int wl = 0; wl < 4; wl++)
+			out[wl].camber_rad = cb[wl];
 	}
 }
 
@@ -1129,7 +1144,7 @@ void veh_mb_wheel_states(const veh_mb *mb, veh_wheel_state out[4])
 {
 	eng_body_state cs;
 	eng_body_get_state(mb->w, mb->chassis, &cs);
-	wheels_read(mb, &cs, out);
+	wheels_read(mb, &cs, out, NULL, NULL, 1);
 }
 
 void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
@@ -1138,7 +1153,7 @@ void veh_mb_wheel_state(const veh_mb *mb, int wheel, veh_wheel_state *o)
 	eng_body_state cs;
 	eng_body_get_state(mb->w, mb->chassis, &cs);
 	double arg[4];
-	wheel_geometry(mb, wheel, &cs, o, arg);
+	wheel_geometry(mb, wheel, &cs, o, arg, 1);
 	o->steer_rad = k_atan2(arg[0], arg[1]);
 	o->camber_rad = k_atan2(arg[2], arg[3]);
 }
@@ -1158,6 +1173,15 @@ void veh_mb_apply_wheel_torque(veh_mb *mb, int wheel, double drive_nm)
 	eng_rotor_add_drive_torque(mb->w, mb->rotor[wheel], drive_nm);
 }
 
+void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[4][3], const double m_world[4][3],
+                              const double at_world[4][3], const double drive_nm[4])
+{
+	for (int w = 0; w < 4; w++)
+		CORE_ASSERT(isfinite(f_world[w][0] + f_world[w][1] + f_world[w][2]) &&
+		            isfinite(drive_nm[w]));
+	eng_rotor_add_forces4(mb->w, mb->rotor, f_world, at_world, m_world, drive_nm);
+}
+
 int veh_mb_step(veh_mb *mb, core_err *e)
 {
 	return eng_world_step(mb->w, e);
@@ -1172,9 +1196,8 @@ static double rack_force(const veh_mb *mb, const eng_body_state *cs)
 	for (int w = 0; w < 4; w++) {
 		if (!mb->def.corner[w].steered)
 			continue;
-		double f[3], m[3];
-		/* the force does not depend on the point the moment is taken about */
-		eng_joint_force(mb->w, mb->tie_joint[w], 0, cs->pos_m, f, m);
+		double f[3];
+		eng_joint_force_only(mb->w, mb->tie_joint[w], 0, f);
 		F += dot3(f, ax);
 	}
 	return F;
@@ -1266,14 +1289,37 @@ void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *o)
 	chassis_read(&s, o);
 }
 
-void veh_mb_read_back(const veh_mb *mb, veh_mb_chassis_state *cs, veh_wheel_state ws[4],
-                      double *rack_force_n)
+void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[4])
 {
 	eng_body_state s;
 	eng_body_get_state(mb->w, mb->chassis, &s);
-	chassis_read(&s, cs);
-	wheels_read(mb, &s, ws);
-	*rack_force_n = rack_force(mb, &s);
+	memcpy(o->pos_m, s.pos_m, sizeof o->pos_m);
+	memcpy(o->rot, s.rot, sizeof o->rot);
+	memcpy(o->vel_m_s, s.vel_m_s, sizeof o->vel_m_s);
+	const double(*R)[3] = (const double(*)[3])s.rot;
+	const double *v = s.vel_m_s, *om = s.omega_rad_s;
+	/* chassis_read's values: vx, vy and the yaw rate in chassis axes (R^T v,
+	 * R^T w), the z-y-x angles and the sideslip; their four atan2 with the
+	 * wheels' four steer angles, two calls of four lanes */
+	const double vx = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2];
+	const double vy = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2];
+	o->vx_m_s = vx;
+	o->vy_m_s = vy;
+	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
+	double y[4] = {R[1][0], 0.0, R[2][1], vy};
+	double x[4] = {R[0][0], 0.0, R[2][2], fabs(vx)}, a[4];
+	asin_args(-R[2][0], &y[1], &x[1]);
+	double sy[4], sx[4], st[4];
+	wheels_read(mb, &s, ws, sy, sx, 0);
+	veh_k_atan2_4(y, x, a);
+	veh_k_atan2_4(sy, sx, st);
+	o->yaw_rad = a[0];
+	o->pitch_rad = a[1];
+	o->roll_rad = a[2];
+	o->sideslip_rad = fabs(vx) > 0.5 ? a[3] : 0.0;
+	for (int w = 0; w < 4; w++)
+		ws[w].steer_rad = st[w];
+	o->rack_force_n = rack_force(mb, &s);
 }
 
 double veh_mb_susp_travel_m(const veh_mb *mb, int wheel)

@@ -142,6 +142,11 @@ void veh_mb_apply_wheel_force(veh_mb *mb, int wheel, const double f_world[3],
                               const double m_world[3], const double at_world[3]);
 /* Drive (+) or brake (-) torque about the spin axis, reacted by the upright. */
 void veh_mb_apply_wheel_torque(veh_mb *mb, int wheel, double drive_nm);
+/* The four wheels' loads in one call (eng_rotor_add_forces4): for each wheel
+ * in turn veh_mb_apply_wheel_force and veh_mb_apply_wheel_torque, the same
+ * bits; m_world is not NULL here. */
+void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[4][3], const double m_world[4][3],
+                              const double at_world[4][3], const double drive_nm[4]);
 
 /* One step. CORE_ENUM with a message naming the constraint on a singular
  * constraint or divergence; the state is then that of before the step. */
@@ -180,10 +185,23 @@ typedef struct veh_mb_chassis_state {
 } veh_mb_chassis_state;
 
 void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *out);
-/* What the vehicle reads after every step, with one read of the chassis:
- * veh_mb_chassis, veh_mb_wheel_states and veh_mb_rack_force_n. */
-void veh_mb_read_back(const veh_mb *mb, veh_mb_chassis_state *cs, veh_wheel_state ws[4],
-                      double *rack_force_n);
+/* What the vehicle step reads after every multibody step (veh_mb_read_back):
+ * of veh_mb_chassis only what the trace and the next step use, and the rack
+ * force (veh_mb_rack_force_n); the same bits. */
+typedef struct veh_mb_step_read {
+	double pos_m[3];       /* chassis centre of mass, world */
+	double rot[3][3];      /* chassis to world */
+	double vel_m_s[3];     /* world */
+	double vx_m_s, vy_m_s; /* chassis axes (veh_mb_chassis_state.vel_body_m_s) */
+	double roll_rad, pitch_rad, yaw_rad;
+	double yaw_rate_rad_s;
+	double sideslip_rad;
+	double rack_force_n;
+} veh_mb_step_read;
+
+/* With one read of the chassis: the above and veh_mb_wheel_states but for
+ * the camber (camber_rad NaN: the tyres take it from the contact). */
+void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[4]);
 /* Suspension travel from design, + bump (also in veh_wheel_state). */
 double veh_mb_susp_travel_m(const veh_mb *mb, int wheel);
 double veh_mb_spring_force_n(const veh_mb *mb, int wheel);

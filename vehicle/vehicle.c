@@ -347,16 +347,15 @@ double veh_resist_force_n(const veh *v)
 static void read_state(veh *v)
 {
 	veh_state *s = &v->st;
-	veh_mb_chassis_state cs;
-	double rack_force_n;
-	veh_mb_read_back(v->mb, &cs, v->ws, &rack_force_n);
+	veh_mb_step_read cs;
+	veh_mb_read_back(v->mb, &cs, v->ws);
 	s->t_s = veh_mb_time_s(v->mb);
 	memcpy(s->pos_m, cs.pos_m, sizeof s->pos_m);
 	s->heading_rad = cs.yaw_rad;
 	s->roll_rad = cs.roll_rad;
 	s->pitch_rad = cs.pitch_rad;
-	s->vx_mps = cs.vel_body_m_s[0];
-	s->vy_mps = cs.vel_body_m_s[1];
+	s->vx_mps = cs.vx_m_s;
+	s->vy_mps = cs.vy_m_s;
 	s->speed_mps = s->vx_mps;
 	s->yaw_rate_rad_s = cs.yaw_rate_rad_s;
 	/* atan2(vy, |vx|) with |vx| > 0.5: the tyres' atan kernel (within 4 ulp) */
@@ -381,7 +380,7 @@ static void read_state(veh *v)
 		s->slip_angle_rad[w] = v->to[w].slip_angle_rad;
 	}
 	s->rack_pos_m = veh_mb_rack_pos_m(v->mb);
-	s->rack_force_n = rack_force_n;
+	s->rack_force_n = cs.rack_force_n;
 	s->steer_angle_rad = v->so.sw_angle_rad;
 	s->steer_rate_rad_s = v->so.sw_rate_rad_s;
 	s->steer_torque_nm = v->so.sw_torque_nm;
@@ -416,7 +415,8 @@ static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
 	return core_errorf(e, code, "%s at t = %.3f s: %s", v->def.name, v->st.t_s, msg);
 }
 
-/* The state must stay finite and physical; names the first bad one. */
+/* The state must stay finite and physical; names the first bad one (the
+ * named path of check_state). */
 static const struct {
 	const char *name;
 	size_t off;
@@ -431,32 +431,19 @@ static const struct {
 #undef F
 };
 
-static int check_state(veh *v, core_err *e)
+static __attribute__((noinline, cold)) int check_state_named(veh *v, core_err *e)
 {
 	const veh_state *s = &v->st;
-	/* x * 0 is NaN for a NaN or an infinity, 0 otherwise: one test for all
-	 * in the common case, the names only when one is bad */
-	double bad = 0.0;
-	for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++)
-		bad += *(const double *)((const char *)s + state_fields[i].off) * 0.0;
-	for (int w = 0; w < 4; w++)
-		bad += (s->road_wheel_angle_rad[w] + s->susp_travel_m[w] +
-		        s->wheel_omega_rad_s[w]) *
-		       0.0;
-	if (!(bad == 0.0)) {
-		for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++) {
-			double x = *(const double *)((const char *)s + state_fields[i].off);
-			if (!isfinite(x))
-				return fail(v, e, CORE_ENUM,
-				            "chassis/steering state %s is not finite",
-				            state_fields[i].name);
-		}
-		for (int w = 0; w < 4; w++)
-			if (!isfinite(s->road_wheel_angle_rad[w]) ||
-			    !isfinite(s->susp_travel_m[w]) || !isfinite(s->wheel_omega_rad_s[w]))
-				return fail(v, e, CORE_ENUM, "wheel %s state is not finite",
-				            wheel_name[w]);
+	for (size_t i = 0; i < sizeof state_fields / sizeof state_fields[0]; i++) {
+		double x = *(const double *)((const char *)s + state_fields[i].off);
+		if (!isfinite(x))
+			return fail(v, e, CORE_ENUM, "chassis/steering state %s is not finite",
+			            state_fields[i].name);
 	}
+	for (int w = 0; w < 4; w++)
+		if (!isfinite(s->road_wheel_angle_rad[w]) || !isfinite(s->susp_travel_m[w]) ||
+		    !isfinite(s->wheel_omega_rad_s[w]))
+			return fail(v, e, CORE_ENUM, "wheel %s state is not finite", wheel_name[w]);
 	if (fabs(s->yaw_rate_rad_s) > 20.0 || fabs(s->vx_mps) > 150.0 || fabs(s->vy_mps) > 150.0)
 		return fail(v, e, CORE_ENUM,
 		            "divergence: yaw rate %.3g rad/s, vx %.3g m/s, vy %.3g m/s out of any "
@@ -472,6 +459,30 @@ static int check_state(veh *v, core_err *e)
 			        v, e, CORE_ENUM,
 			        "divergence: suspension travel %s %.3g m (links have come apart)",
 			        wheel_name[w], s->susp_travel_m[w]);
+	return CORE_OK;
+}
+
+/* The checks of check_state_named in one test for the common case: the sum
+ * of the fields it tests for finiteness is finite only when each is (an
+ * overflow merely takes the named path), and the fields with a range are
+ * tested so that a NaN fails the range too. Any doubt: check_state_named
+ * tests one by one, in its order, and names the first bad one. */
+static int check_state(veh *v, core_err *e)
+{
+	const veh_state *s = &v->st;
+	double sum = ((s->pos_m[0] + s->pos_m[1]) + (s->pos_m[2] + s->heading_rad)) +
+	             ((s->ax_mps2 + s->ay_mps2) + (s->rack_pos_m + s->rack_force_n)) +
+	             (s->steer_angle_rad + s->steer_torque_nm);
+	int out = !(fabs(s->yaw_rate_rad_s) <= 20.0) | !(fabs(s->vx_mps) <= 150.0) |
+	          !(fabs(s->vy_mps) <= 150.0) | !(fabs(s->roll_rad) <= 1.2) |
+	          !(fabs(s->pitch_rad) <= 1.2);
+	for (int w = 0; w < 4; w++) {
+		sum += s->road_wheel_angle_rad[w] + s->wheel_omega_rad_s[w];
+		out |= !(fabs(s->susp_travel_m[w]) <= 0.5);
+	}
+	out |= !(sum - sum == 0.0);
+	if (__builtin_expect(out, 0))
+		return check_state_named(v, e);
 	return CORE_OK;
 }
 
@@ -509,18 +520,20 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
 		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
 	const double drag_share = 0.25 * drag;
+	double drive_nm[4];
 	for (int w = 0; w < 4; w++) {
 		const veh_wheel_state *ws = &v->ws[w];
 		double *f = wo.f_n[w];
 		/* aero drag shared over the four wheel centres, along -heading */
 		for (int k = 0; k < 3; k++)
 			f[k] -= drag_share * ws->heading[k];
-		veh_mb_apply_wheel_force(v->mb, w, f, wo.m_nm[w], wo.point_m[w]);
 		/* drive / brake plus rolling resistance at the wheel */
 		double rr = d->rolling_coefficient * v->to[w].fz_n * v->tire[w]->unloaded_radius_m *
 		            smooth_sign(ws->spin_rad_s, 1.0);
-		veh_mb_apply_wheel_torque(v->mb, w, in->wheel_torque_nm[w] - rr);
+		drive_nm[w] = in->wheel_torque_nm[w] - rr;
 	}
+	veh_mb_apply_wheel_loads(v->mb, (const double(*)[3])wo.f_n, (const double(*)[3])wo.m_nm,
+	                         (const double(*)[3])wo.point_m, drive_nm);
 	long long t1 = v->cd.time_steps > 1 ? core_now_ns() : 0;
 	/* 4: the steering system, sub-stepped (seed 001: 0.1 ms in 1 ms) */
 	steer_input si;
@@ -734,18 +747,19 @@ int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 	CORE_ASSERT(t->n_channels == N_CHANS);
 	if (t->n_samples == t->cap && tr_reserve(t, t->cap ? 2 * t->cap : 1024) != CORE_OK)
 		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
-	/* stores straight into the columns; x * 0 is NaN for a NaN or an
-	 * infinity and 0 otherwise, so one test covers the row */
+	/* stores straight into the columns; their sum is finite only when each
+	 * value is (an overflow merely takes the slow path), so one test covers
+	 * the row */
 	const veh_state *s = &v->st;
 	const size_t n = t->n_samples;
-	double bad = 0.0;
+	double sum = 0.0;
 	int k = 0;
 #define CHAN_STORE(q, u, f)                                                                        \
 	t->ch[k++].v[n] = s->f;                                                                    \
-	bad += s->f * 0.0;
+	sum += s->f;
 	VEH_CHANNELS(CHAN_STORE)
 #undef CHAN_STORE
-	if (!(bad == 0.0)) {
+	if (!(sum - sum == 0.0)) {
 		for (int i = 0; i < N_CHANS; i++)
 			if (!isfinite(t->ch[i].v[n]))
 				return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
