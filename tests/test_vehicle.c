@@ -4,6 +4,7 @@
  * maneuver on every vehicle on both engines, bad vehicle files, divergence.
  */
 #include "dsp.h"
+#include "lane_atan.h"
 #include "test.h"
 #include "vehicle.h"
 #include "vehicle_internal.h"
@@ -581,7 +582,7 @@ static int batched_loads_and_read_back_match(void)
 					ENSURE(veh_mb_step(mb[k], &e) == 0);
 				}
 				veh_mb_chassis_state cs[2];
-				veh_wheel_state ws[2][4], wr[4];
+				veh_wheel_state ws[2][4];
 				veh_mb_step_read rb;
 				for (int k = 0; k < 2; k++) {
 					veh_mb_chassis(mb[k], &cs[k]);
@@ -598,6 +599,7 @@ static int batched_loads_and_read_back_match(void)
 					                 1));
 				}
 				/* the read-back against the single getters */
+				veh_wheel_state wr[4];
 				veh_mb_read_back(mb[1], &rb, wr);
 				const veh_mb_chassis_state *c = &cs[1];
 				ENSURE(same_bits(rb.pos_m, c->pos_m, 3));
@@ -624,6 +626,75 @@ static int batched_loads_and_read_back_match(void)
 			veh_mb_destroy(mb[0]);
 			veh_mb_destroy(mb[1]);
 		}
+	return 0;
+}
+
+/* veh_trace_append's one test of the row: a NaN or an infinity in any
+ * channel is refused naming that channel; finite values whose sum
+ * overflows are stored. */
+static int trace_append_names_bad_channel(void)
+{
+	veh_def d;
+	ENSURE(load("ev", &d) == 0);
+	veh_create_def cd = veh_create_default_def();
+	veh *v = NULL;
+	core_err e;
+	core_err_clear(&e);
+	ENSURE(veh_create(&d, &cd, &v, &e) == 0);
+	tr_trace *t = tr_create();
+	ENSURE(t != NULL);
+	ENSURE(veh_trace_setup(v, t, &e) == 0);
+	veh_state *s = (veh_state *)veh_get_state(v); /* the test's back door */
+	ENSURE(veh_trace_append(v, t, &e) == 0);
+	s->pos_m[0] = 1e308;
+	s->pos_m[1] = 1e308;
+	ENSURE(veh_trace_append(v, t, &e) == 0);
+	ENSURE(t->n_samples == 2);
+	ENSURE(tr_values(t, "pos_y")[1] == 1e308);
+	s->tire_fy_n[2] = NAN;
+	ENSURE(veh_trace_append(v, t, &e) != 0);
+	ENSURE(strstr(e.msg, "tire_fy_rl") != NULL);
+	s->tire_fy_n[2] = 0.0;
+	s->brake = -INFINITY;
+	core_err_clear(&e);
+	ENSURE(veh_trace_append(v, t, &e) != 0);
+	ENSURE(strstr(e.msg, "channel brake") != NULL);
+	ENSURE(t->n_samples == 2);
+	tr_destroy(t);
+	veh_destroy(v);
+	return 0;
+}
+
+/* veh_k_atan2_8 is veh_k_atan2_4 on each half, bit for bit, in every
+ * quadrant, on the axes, at signed zeros, infinities and NaN. */
+static int atan2_8_is_two_atan2_4(void)
+{
+	const double v[] = {0.0,    -0.0, 1e-300, -2.5e-7, 0.3,      -0.7,      1.0, -1.0,
+	                    2.4142, -3.0, 1e6,    -4e12,   INFINITY, -INFINITY, NAN};
+	const int n = (int)(sizeof v / sizeof v[0]);
+	int count = 0;
+	for (int i = 0; i < n; i++)
+		for (int j = 0; j < n; j++) {
+			double y[8], x[8], a8[8], a4[8];
+			for (int l = 0; l < 8; l++) { /* lanes mixed across the pairs */
+				y[l] = v[(i + 3 * l) % n];
+				x[l] = v[(j + 5 * l) % n];
+			}
+			veh_k_atan2_8(y, x, a8);
+			veh_k_atan2_4(y, x, a4);
+			veh_k_atan2_4(y + 4, x + 4, a4 + 4);
+			ENSURE(memcmp(a8, a4, sizeof a8) == 0);
+			/* and near libm (tire_math.h: 4 ulp); at y = -0 the kernel takes
+			 * +pi for x < 0 (lane_atan.c), libm -pi */
+			for (int l = 0; l < 8; l++)
+				if (isfinite(y[l]) && isfinite(x[l]) && x[l] != 0.0 &&
+				    y[l] != 0.0) {
+					double r = atan2(y[l], x[l]);
+					ENSURE(fabs(a8[l] - r) <= 1e-15 * fabs(r) + 1e-300);
+					count++;
+				}
+		}
+	ENSURE(count > 500);
 	return 0;
 }
 
@@ -967,6 +1038,8 @@ static const test_case cases[] = {
         {"divergence_stops_without_nan", divergence_stops_without_nan},
         {"nan_input_refused", nan_input_refused},
         {"batched_loads_and_read_back_match", batched_loads_and_read_back_match},
+        {"trace_append_names_bad_channel", trace_append_names_bad_channel},
+        {"atan2_8_is_two_atan2_4", atan2_8_is_two_atan2_4},
         {"step_allocates_nothing", step_allocates_nothing},
         {"road_edge_felt", road_edge_felt},
         {"constant_radius_holds_path", constant_radius_holds_path},

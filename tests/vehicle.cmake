@@ -24,6 +24,8 @@ steerlab_add_test_program(test_vehicle
 		divergence_stops_without_nan
 		nan_input_refused
 		batched_loads_and_read_back_match
+		trace_append_names_bad_channel
+		atan2_8_is_two_atan2_4
 		step_allocates_nothing
 		road_edge_felt
 		constant_radius_holds_path

@@ -1300,25 +1300,23 @@ void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[
 	const double *v = s.vel_m_s, *om = s.omega_rad_s;
 	/* chassis_read's values: vx, vy and the yaw rate in chassis axes (R^T v,
 	 * R^T w), the z-y-x angles and the sideslip; their four atan2 with the
-	 * wheels' four steer angles, two calls of four lanes */
+	 * wheels' four steer angles, in one call of eight lanes */
 	const double vx = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2];
 	const double vy = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2];
 	o->vx_m_s = vx;
 	o->vy_m_s = vy;
 	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
-	double y[4] = {R[1][0], 0.0, R[2][1], vy};
-	double x[4] = {R[0][0], 0.0, R[2][2], fabs(vx)}, a[4];
+	double y[8] = {R[1][0], 0.0, R[2][1], vy};
+	double x[8] = {R[0][0], 0.0, R[2][2], fabs(vx)}, a[8];
 	asin_args(-R[2][0], &y[1], &x[1]);
-	double sy[4], sx[4], st[4];
-	wheels_read(mb, &s, ws, sy, sx, 0);
-	veh_k_atan2_4(y, x, a);
-	veh_k_atan2_4(sy, sx, st);
+	wheels_read(mb, &s, ws, y + 4, x + 4, 0);
+	veh_k_atan2_8(y, x, a);
 	o->yaw_rad = a[0];
 	o->pitch_rad = a[1];
 	o->roll_rad = a[2];
 	o->sideslip_rad = fabs(vx) > 0.5 ? a[3] : 0.0;
 	for (int w = 0; w < 4; w++)
-		ws[w].steer_rad = st[w];
+		ws[w].steer_rad = a[4 + w];
 	o->rack_force_n = rack_force(mb, &s);
 }
 
