@@ -233,7 +233,7 @@ void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm);
  * eng_rotor_add_force_at(rotor[i], f_n[i], p_world[i], m_nm[i]) then
  * eng_rotor_add_drive_torque(rotor[i], drive_nm[i]), the same sums in the
  * same order (the same bits); on the massless engine straight into the
- * accumulators. */
+ * accumulators. m_nm is not NULL (zeros for no moment). */
 void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
                            const double p_world[4][3], const double m_nm[4][3],
                            const double drive_nm[4]);
