@@ -420,9 +420,7 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 		memcpy(sum + n, &s4, sizeof s4);
 	}
 	const eng_body *hb = &w->body[st->hub];
-	V col[6][2];
-	for (int j = 0; j < 6; j++)
-		col[j][0] = col[j][1] = splat(0.0);
+	double K[6][6]; /* lower triangle */
 	int n = 0;
 	for (int a = 0; a < 6; a++)
 		for (int b = 0; b <= a; b++, n++) {
@@ -431,29 +429,40 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 				m = hb->m;
 			else if (a >= 3 && b >= 3)
 				m = Iw[a - 3][b - 3];
-			col[b][a >> 2][a & 3] = m + sum[n];
+			K[a][b] = m + sum[n];
 		}
-	/* column by column, all rows of a column at once: each entry sees the
-	 * operations of the row-by-row elimination in the same order,
-	 * t = K_ij - sum_q L_iq (L_jq d_q), and the pivot is its row j */
-	double d[6];
+	/* column by column, in scalars (the loops unroll: every index is a
+	 * constant), t = K_ij - sum_q L_iq (L_jq d_q) in the order of q; the
+	 * pivot is its row j */
+	double d[6], L[6][6], v[6];
 	int ok = 1;
+#pragma GCC unroll 6
 	for (int j = 0; j < 6; j++) {
-		V T0 = col[j][0], T1 = col[j][1];
-		const double ref = j < 4 ? T0[j] : T1[j - 4];
-		for (int q = 0; q < j; q++) {
-			const double vq = (j < 4 ? col[q][0][j] : col[q][1][j - 4]) * d[q];
-			T0 -= col[q][0] * vq;
-			T1 -= col[q][1] * vq;
-		}
-		const double dj = j < 4 ? T0[j] : T1[j - 4];
-		ok &= dj > w->def.singular_tol * ref && isfinite(dj);
+#pragma GCC unroll 6
+		for (int q = 0; q < j; q++)
+			v[q] = L[j][q] * d[q];
+		double dj = K[j][j];
+#pragma GCC unroll 6
+		for (int q = 0; q < j; q++)
+			dj -= L[j][q] * v[q];
+		ok &= dj > w->def.singular_tol * K[j][j] && isfinite(dj);
 		d[j] = dj;
-		st->kid[j] = 1.0 / dj;
-		col[j][0] = vsel(below[j][0], T0 * st->kid[j], splat(0.0));
-		col[j][1] = vsel(below[j][1], T1 * st->kid[j], splat(0.0));
-		st->kc[j][0] = col[j][0];
-		st->kc[j][1] = col[j][1];
+		const double idj = 1.0 / dj;
+		st->kid[j] = idj;
+#pragma GCC unroll 6
+		for (int i = j + 1; i < 6; i++) {
+			double t = K[i][j];
+#pragma GCC unroll 6
+			for (int q = 0; q < j; q++)
+				t -= L[i][q] * v[q];
+			L[i][j] = t * idj;
+		}
+		/* kc: column j, zeros on and above the diagonal */
+		double c8[8];
+#pragma GCC unroll 8
+		for (int i = 0; i < 8; i++)
+			c8[i] = i > j && i < 6 ? L[i][j] : 0.0;
+		memcpy(&st->kc[j][0], c8, sizeof c8);
 	}
 	if (!ok)
 		return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
