@@ -278,6 +278,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->ma[s3(a, b)] =
 			        T[a][0] * c->pR[b][0] + T[a][1] * c->pR[b][1] + T[a][2] * c->pR[b][2];
 	/* Y = M^-1 J_l^T, G = J_l Y (lower triangle into l) */
+#pragma GCC unroll 8
 	for (int r = 0; r < ng; r++) {
 		for (int k = 0; k < 3; k++)
 			c->y[r][k] = c->jl[r][k] * c->im;
@@ -285,9 +286,12 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->y[r][3 + a] = c->ma[s3(a, 0)] * c->jl[r][3] +
 			                 c->ma[s3(a, 1)] * c->jl[r][4] + c->ma[s3(a, 2)] * c->jl[r][5];
 	}
+#pragma GCC unroll 8
 	for (int r = 0; r < ng; r++)
+#pragma GCC unroll 8
 		for (int q = 0; q <= r; q++) {
 			V g = c->jl[r][0] * c->y[q][0];
+#pragma GCC unroll 8
 			for (int k = 1; k < 6; k++)
 				g += c->jl[r][k] * c->y[q][k];
 			c->l[r][q] = g;
@@ -297,8 +301,10 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
 	const V tol = splat(w->def.singular_tol);
 	mls_m4 ok = {-1, -1, -1, -1};
+#pragma GCC unroll 8
 	for (int j = 0; j < ng; j++) {
 		V gjj = c->l[j][j], dj = gjj;
+#pragma GCC unroll 8
 		for (int q = 0; q < j; q++) {
 			v[q] = c->l[j][q] * d[q];
 			dj -= c->l[j][q] * v[q];
@@ -306,8 +312,10 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 		ok &= (dj > tol * gjj) & (dj - dj == splat(0.0));
 		d[j] = dj;
 		c->id[j] = 1.0 / dj;
+#pragma GCC unroll 8
 		for (int i = j + 1; i < ng; i++) {
 			V t = c->l[i][j];
+#pragma GCC unroll 8
 			for (int q = 0; q < j; q++)
 				t -= c->l[i][q] * v[q];
 			c->l[i][j] = t * c->id[j];
@@ -320,19 +328,25 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				return r;
 		}
 	/* X = G^-1 J_h, column by column */
+#pragma GCC unroll 8
 	for (int k = 0; k < 6; k++) {
 		V t[MLS_STAR_ROWS];
+#pragma GCC unroll 8
 		for (int r = 0; r < ng; r++)
 			t[r] = c->jh[r][k];
 		ldl_solve(c, t, ng);
+#pragma GCC unroll 8
 		for (int r = 0; r < ng; r++)
 			c->x[r][k] = t[r];
 	}
 	/* S += J_h^T X (lower triangle; the first chunk's first row sets it:
 	 * p for 0 + p, the same but for the sign of an exact zero) */
 	int n = 0;
+#pragma GCC unroll 8
 	for (int a = 0; a < 6; a++)
+#pragma GCC unroll 8
 		for (int b = 0; b <= a; b++, n++)
+#pragma GCC unroll 8
 			for (int r = 0; r < ng; r++) {
 				const V p = c->jh[r][a] * c->x[r][b];
 				if (first && r == 0)
