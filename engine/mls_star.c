@@ -278,6 +278,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->ma[s3(a, b)] =
 			        T[a][0] * c->pR[b][0] + T[a][1] * c->pR[b][1] + T[a][2] * c->pR[b][2];
 	/* Y = M^-1 J_l^T, G = J_l Y (lower triangle into l) */
+#pragma GCC unroll 8
 	for (int r = 0; r < ng; r++) {
 		for (int k = 0; k < 3; k++)
 			c->y[r][k] = c->jl[r][k] * c->im;
@@ -285,9 +286,12 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->y[r][3 + a] = c->ma[s3(a, 0)] * c->jl[r][3] +
 			                 c->ma[s3(a, 1)] * c->jl[r][4] + c->ma[s3(a, 2)] * c->jl[r][5];
 	}
+#pragma GCC unroll 8
 	for (int r = 0; r < ng; r++)
+#pragma GCC unroll 8
 		for (int q = 0; q <= r; q++) {
 			V g = c->jl[r][0] * c->y[q][0];
+#pragma GCC unroll 8
 			for (int k = 1; k < 6; k++)
 				g += c->jl[r][k] * c->y[q][k];
 			c->l[r][q] = g;
@@ -297,8 +301,10 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
 	const V tol = splat(w->def.singular_tol);
 	mls_m4 ok = {-1, -1, -1, -1};
+#pragma GCC unroll 8
 	for (int j = 0; j < ng; j++) {
 		V gjj = c->l[j][j], dj = gjj;
+#pragma GCC unroll 8
 		for (int q = 0; q < j; q++) {
 			v[q] = c->l[j][q] * d[q];
 			dj -= c->l[j][q] * v[q];
@@ -306,8 +312,10 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 		ok &= (dj > tol * gjj) & (dj - dj == splat(0.0));
 		d[j] = dj;
 		c->id[j] = 1.0 / dj;
+#pragma GCC unroll 8
 		for (int i = j + 1; i < ng; i++) {
 			V t = c->l[i][j];
+#pragma GCC unroll 8
 			for (int q = 0; q < j; q++)
 				t -= c->l[i][q] * v[q];
 			c->l[i][j] = t * c->id[j];
@@ -320,19 +328,25 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				return r;
 		}
 	/* X = G^-1 J_h, column by column */
+#pragma GCC unroll 8
 	for (int k = 0; k < 6; k++) {
 		V t[MLS_STAR_ROWS];
+#pragma GCC unroll 8
 		for (int r = 0; r < ng; r++)
 			t[r] = c->jh[r][k];
 		ldl_solve(c, t, ng);
+#pragma GCC unroll 8
 		for (int r = 0; r < ng; r++)
 			c->x[r][k] = t[r];
 	}
 	/* S += J_h^T X (lower triangle; the first chunk's first row sets it:
 	 * p for 0 + p, the same but for the sign of an exact zero) */
 	int n = 0;
+#pragma GCC unroll 8
 	for (int a = 0; a < 6; a++)
+#pragma GCC unroll 8
 		for (int b = 0; b <= a; b++, n++)
+#pragma GCC unroll 8
 			for (int r = 0; r < ng; r++) {
 				const V p = c->jh[r][a] * c->x[r][b];
 				if (first && r == 0)
@@ -420,9 +434,7 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 		memcpy(sum + n, &s4, sizeof s4);
 	}
 	const eng_body *hb = &w->body[st->hub];
-	V col[6][2];
-	for (int j = 0; j < 6; j++)
-		col[j][0] = col[j][1] = splat(0.0);
+	double K[6][6]; /* lower triangle */
 	int n = 0;
 	for (int a = 0; a < 6; a++)
 		for (int b = 0; b <= a; b++, n++) {
@@ -431,29 +443,40 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 				m = hb->m;
 			else if (a >= 3 && b >= 3)
 				m = Iw[a - 3][b - 3];
-			col[b][a >> 2][a & 3] = m + sum[n];
+			K[a][b] = m + sum[n];
 		}
-	/* column by column, all rows of a column at once: each entry sees the
-	 * operations of the row-by-row elimination in the same order,
-	 * t = K_ij - sum_q L_iq (L_jq d_q), and the pivot is its row j */
-	double d[6];
+	/* column by column, in scalars (the loops unroll: every index is a
+	 * constant), t = K_ij - sum_q L_iq (L_jq d_q) in the order of q; the
+	 * pivot is its row j */
+	double d[6], L[6][6], v[6];
 	int ok = 1;
+#pragma GCC unroll 6
 	for (int j = 0; j < 6; j++) {
-		V T0 = col[j][0], T1 = col[j][1];
-		const double ref = j < 4 ? T0[j] : T1[j - 4];
-		for (int q = 0; q < j; q++) {
-			const double vq = (j < 4 ? col[q][0][j] : col[q][1][j - 4]) * d[q];
-			T0 -= col[q][0] * vq;
-			T1 -= col[q][1] * vq;
-		}
-		const double dj = j < 4 ? T0[j] : T1[j - 4];
-		ok &= dj > w->def.singular_tol * ref && isfinite(dj);
+#pragma GCC unroll 6
+		for (int q = 0; q < j; q++)
+			v[q] = L[j][q] * d[q];
+		double dj = K[j][j];
+#pragma GCC unroll 6
+		for (int q = 0; q < j; q++)
+			dj -= L[j][q] * v[q];
+		ok &= dj > w->def.singular_tol * K[j][j] && isfinite(dj);
 		d[j] = dj;
-		st->kid[j] = 1.0 / dj;
-		col[j][0] = vsel(below[j][0], T0 * st->kid[j], splat(0.0));
-		col[j][1] = vsel(below[j][1], T1 * st->kid[j], splat(0.0));
-		st->kc[j][0] = col[j][0];
-		st->kc[j][1] = col[j][1];
+		const double idj = 1.0 / dj;
+		st->kid[j] = idj;
+#pragma GCC unroll 6
+		for (int i = j + 1; i < 6; i++) {
+			double t = K[i][j];
+#pragma GCC unroll 6
+			for (int q = 0; q < j; q++)
+				t -= L[i][q] * v[q];
+			L[i][j] = t * idj;
+		}
+		/* kc: column j, zeros on and above the diagonal */
+		double c8[8];
+#pragma GCC unroll 8
+		for (int i = 0; i < 8; i++)
+			c8[i] = i > j && i < 6 ? L[i][j] : 0.0;
+		memcpy(&st->kc[j][0], c8, sizeof c8);
 	}
 	if (!ok)
 		return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
