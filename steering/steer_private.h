@@ -106,34 +106,43 @@ enum {
 void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 
+/* steer_table's copy of segment i, the one its evaluations test first */
+static inline void steer_table_seg_set(steer_table *t, int i)
+{
+	t->seg = i;
+	t->seg_x0 = t->x[i];
+	t->seg_x1 = t->x[i + 1];
+	t->seg_y = t->y[i];
+	t->seg_slope = t->slope[i];
+}
+
 /* Table (steer_table) from breakpoints x and values scale * y; n == 1 is held as two equal
  * points. */
 static inline void steer_table_set(steer_table *t, const double *x, const double *y, int n,
                                    double scale)
 {
-	t->seg = 0;
 	if (n < 2) {
 		t->n = 2;
 		t->x[0] = x[0];
 		t->x[1] = x[0] + 1.0;
 		t->y[0] = t->y[1] = scale * y[0];
 		t->slope[0] = 0.0;
-		return;
+	} else {
+		t->n = n;
+		for (int i = 0; i < n; i++) {
+			t->x[i] = x[i];
+			t->y[i] = scale * y[i];
+		}
+		for (int i = 0; i < n - 1; i++)
+			t->slope[i] = (t->y[i + 1] - t->y[i]) / (x[i + 1] - x[i]);
 	}
-	t->n = n;
-	for (int i = 0; i < n; i++) {
-		t->x[i] = x[i];
-		t->y[i] = scale * y[i];
-	}
-	for (int i = 0; i < n - 1; i++)
-		t->slope[i] = (t->y[i + 1] - t->y[i]) / (x[i + 1] - x[i]);
+	t->x_last = t->x[t->n - 1];
+	t->y_last = t->y[t->n - 1];
+	steer_table_seg_set(t, 0);
 }
 
-/* Linear interpolation, clamped at the ends (core_lut1_eval's values, to rounding: the
- * slope is formed once, so an interior value can differ from core/lut.c's
- * y[i] + (y[i+1] - y[i]) f in the last bit or two; the ends are exact). NaN gives NaN. The
- * search starts at the last segment: one or two comparisons while x stays in it. */
-static inline double steer_table_eval(steer_table *t, double x)
+/* steer_table_eval outside segment seg and the upper clamp */
+static __attribute__((noinline, unused)) double steer_table_eval_search(steer_table *t, double x)
 {
 	int i = t->seg;
 	if (x < t->x[i]) {
@@ -142,16 +151,32 @@ static inline double steer_table_eval(steer_table *t, double x)
 		do
 			i--;
 		while (x < t->x[i]);
-		t->seg = i;
+		steer_table_seg_set(t, i);
 	} else if (x >= t->x[i + 1]) {
 		if (x >= t->x[t->n - 1])
 			return t->y[t->n - 1];
 		do
 			i++;
 		while (x >= t->x[i + 1]);
-		t->seg = i;
+		steer_table_seg_set(t, i);
 	}
 	return t->y[i] + t->slope[i] * (x - t->x[i]);
+}
+
+/* Linear interpolation, clamped at the ends (core_lut1_eval's values, to rounding: the
+ * slope is formed once, so an interior value can differ from core/lut.c's
+ * y[i] + (y[i+1] - y[i]) f in the last bit or two; the ends are exact). NaN gives NaN. The
+ * search starts at the last segment: one or two comparisons while x stays in it. Segment
+ * seg's copy (seg_x0 ...) and the upper clamp are tested first; either gives what the
+ * search would, which leaves seg where it is there (x >= x[n - 1] is clamped whatever seg
+ * is). */
+static inline double steer_table_eval(steer_table *t, double x)
+{
+	if (x >= t->seg_x0 && x < t->seg_x1)
+		return t->seg_y + t->seg_slope * (x - t->seg_x0);
+	if (x >= t->x_last)
+		return t->y_last;
+	return steer_table_eval_search(t, x);
 }
 
 /* The x axis of a 2-D table prepared for the sub-step: 1/dx once (steer_fast_derive). */
@@ -162,6 +187,7 @@ static inline void steer_table2_axis(steer_table2 *p, const core_lut2 *t)
 		p->inv_dx[i] = 1.0 / (t->x[i + 1] - t->x[i]);
 	p->seg = 0;
 	p->row_seg = -1;
+	p->row_x0 = p->row_x1 = NAN;
 }
 
 /* scale times the blend of the two held rows at breakpoint i (core/lut.c's bilinear blend
@@ -184,11 +210,12 @@ static inline void steer_table2_hold(steer_table2 *p, const core_lut2 *t, double
 	p->y_first = steer_table2_at(p, t, 0);
 	p->y_last = steer_table2_at(p, t, t->nx - 1);
 	p->row_seg = -1;
+	p->row_x0 = p->row_x1 = NAN;
 }
 
-/* core_lut2_eval(t, x, y held) to rounding (the blend in x and y in the other order, by a
- * slope: a few ulp), clamped at the ends; the search as steer_table_eval. */
-static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, double x)
+/* steer_table2_eval outside the held segment */
+static __attribute__((noinline, unused)) double
+steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
 {
 	const double *xs = t->x;
 	const int n = p->n;
@@ -215,8 +242,21 @@ static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, doub
 		p->row_y = ya;
 		p->row_slope = (yb - ya) * p->inv_dx[i];
 		p->row_seg = i;
+		p->row_x0 = xs[i];
+		p->row_x1 = xs[i + 1];
 	}
 	return p->row_y + p->row_slope * (x - xs[i]);
+}
+
+/* core_lut2_eval(t, x, y held) to rounding (the blend in x and y in the other order, by a
+ * slope: a few ulp), clamped at the ends; the search as steer_table_eval. The held
+ * segment (row_seg, which is seg once formed) is tested first: inside it the search would
+ * stay there and give the same. */
+static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, double x)
+{
+	if (x >= p->row_x0 && x < p->row_x1)
+		return p->row_y + p->row_slope * (x - p->row_x0);
+	return steer_table2_eval_search(p, t, x);
 }
 
 /*

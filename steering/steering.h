@@ -247,6 +247,9 @@ typedef struct steer_lugre {
 typedef struct steer_table {
 	int n;   /* breakpoints, >= 2 (a one-point table is held as two equal points) */
 	int seg; /* segment of the last evaluation, in [0, n - 2] */
+	/* segment seg: x[seg], x[seg + 1], y[seg], slope[seg] (the first test of an evaluation) */
+	double seg_x0, seg_x1, seg_y, seg_slope;
+	double x_last, y_last; /* x[n - 1], y[n - 1] (the upper clamp) */
 	double x[CORE_LUT_MAX];
 	double y[CORE_LUT_MAX];
 	double slope[CORE_LUT_MAX]; /* (y[i+1] - y[i]) / (x[i+1] - x[i]) */
@@ -263,6 +266,7 @@ typedef struct steer_table2 {
 	double fy, scale;       /* fraction between the rows; factor on every value */
 	double y_first, y_last; /* the values at x[0] and x[n-1] (the clamped ends) */
 	double row_y, row_slope;     /* value at x[row_seg] and slope along that segment */
+	double row_x0, row_x1;       /* x[row_seg], x[row_seg + 1]; NaN while row_seg is -1 */
 	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
 } steer_table2;
 
@@ -273,6 +277,10 @@ typedef struct steer_lugre4 {
 	double s0_inv[4], s0_dt[4], sigma0[4], s1_dt[4], sigma2[4];
 	long long on[4]; /* -1: the lane's term is evaluated (fast.on) */
 	int libm;        /* a lane in use may need exp() beyond -700 (steer_lanes.h) */
+	/* steer_exp_neg4's constants, each in four lanes (steer_lanes.h STEER_EXP_*): read from
+	 * here, where the sub-step takes them as operands */
+	double exp_c[17][4];
+	unsigned long long exp_bias[4];
 } steer_lugre4;
 
 /* What the sub-step needs, formed once: from the def and the terms at init

@@ -16,6 +16,7 @@ steerlab_add_test_program(test_steering_fastpath
 		exp_neg_matches_libm
 		sincos_matches_libm
 		prepared_tables_match_lut
+		table_segment_copy_is_exact
 		lugre_fast_matches_step
 		prepared_substeps_match_step
 		lugre_lanes_match_scalar

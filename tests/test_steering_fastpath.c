@@ -471,6 +471,68 @@ static int prepared_tables_match_lut(void)
 	return 0;
 }
 
+/* The tables' first test, the copy of the held segment (steer_table_eval,
+ * steer_table2_eval), against the search from that segment alone (the evaluation as it was
+ * before the copy: steer_table_eval_search, steer_table2_eval_search), bit for bit and in
+ * the segment it leaves held, over the queries of prepared_tables_match_lut in three
+ * orders, so the copy is tested after every kind of move, clamp and NaN. */
+static int table_segment_copy_is_exact(void)
+{
+	for (int n = 1; n <= CORE_LUT_MAX; n++)
+		for (int trial = 0; trial < 6; trial++) {
+			double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+			axis(x, n, trial % 2);
+			for (int i = 0; i < n; i++)
+				y[i] = trial == 2 ? -0.0
+				                  : -10.0 + 20.0 * rnd(); /* -0: clamp signs */
+			steer_table a, b;
+			steer_table_set(&a, x, y, n, 1.0);
+			steer_table_set(&b, x, y, n, 1.0);
+			double q[3 * CORE_LUT_MAX + 50];
+			int nq = queries(x, n, q);
+			for (int rep = 0; rep < 3; rep++)
+				for (int k = 0; k < nq; k++) {
+					int j = rep == 1 ? nq - 1 - k : rep == 2 ? (k * 7) % nq : k;
+					double va = steer_table_eval(&a, q[j]);
+					double vb = steer_table_eval_search(&b, q[j]);
+					ENSURE(same_bits(va, vb) || (isnan(va) && isnan(vb)));
+					ENSURE(a.seg == b.seg && same_bits(a.seg_x0, a.x[a.seg]) &&
+					       same_bits(a.seg_slope, a.slope[a.seg]));
+				}
+		}
+	static const int sizes[][2] = {{1, 1}, {1, 5}, {6, 1}, {2, 2}, {15, 6}, {7, 4}, {32, 32}};
+	for (size_t sz = 0; sz < sizeof sizes / sizeof sizes[0]; sz++) {
+		int nx = sizes[sz][0], ny = sizes[sz][1];
+		double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
+		static double z[CORE_LUT_MAX * CORE_LUT_MAX];
+		axis(x, nx, 0);
+		axis(y, ny, 1);
+		for (int i = 0; i < nx * ny; i++)
+			z[i] = -100.0 + 200.0 * rnd();
+		static core_lut2 t;
+		core_err e;
+		ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
+		static steer_table2 a, b;
+		steer_table2_axis(&a, &t);
+		steer_table2_axis(&b, &t);
+		double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+		int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+		for (int j = 0; j < nqy; j++) {
+			const double scale = j % 3 == 0 ? 1.0 : 0.7;
+			steer_table2_hold(&a, &t, qy[j], scale);
+			steer_table2_hold(&b, &t, qy[j], scale);
+			for (int i = 0; i < 2 * nqx; i++) {
+				const double xq = qx[(i * 5) % nqx];
+				double va = steer_table2_eval(&a, &t, xq);
+				double vb = steer_table2_eval_search(&b, &t, xq);
+				ENSURE(same_bits(va, vb) || (isnan(va) && isnan(vb)));
+				ENSURE(a.seg == b.seg && a.row_seg == b.row_seg);
+			}
+		}
+	}
+	return 0;
+}
+
 /* The sub-step's LuGre (steer_lugre_fast, one division) against steer_lugre_step over
  * the sweep of lugre_matches_formula_bitwise: the same bristle state and force to
  * rounding, each element run on its own state. Bound: 1e-12 of the largest force the
@@ -919,6 +981,7 @@ static const test_case cases[] = {
         {"exp_neg_matches_libm", exp_neg_matches_libm},
         {"sincos_matches_libm", sincos_matches_libm},
         {"prepared_tables_match_lut", prepared_tables_match_lut},
+        {"table_segment_copy_is_exact", table_segment_copy_is_exact},
         {"lugre_fast_matches_step", lugre_fast_matches_step},
         {"prepared_substeps_match_step", prepared_substeps_match_step},
         {"lugre_lanes_match_scalar", lugre_lanes_match_scalar},
