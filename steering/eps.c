@@ -147,18 +147,20 @@ STEER_LANES_INLINE void eps_output(const steer_system *s, const eps_state *st, c
 	out->rack_force_n = r->f_rack;
 }
 
-/* One sub-step from *st (after steer_prepare; the terms in s->fast.on, steer_private.h):
+/* One sub-step from *st (after steer_prepare; the terms in `on`, s->fast.on (steer_private.h),
+ * the Cardan joints when `cardan` (s->cardan_amp != 0) and libm as s->fast.lanes.libm: those
+ * three are the fields' values, or constants where the caller is specialised for them):
  * the angle drive's sw_angle, sw_rate, or the torque drive's driver torque, and with
  * rack-force feedback the rack force; angle and kingpin are s->fast's drive and feedback
  * (constants where the caller is specialised for them). *st and *r are written only once the new
  * state is known finite (CORE_ENUM otherwise); s only in its tables' search caches. */
 STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_rad,
                                 double sw_rate_rad_s, double driver_torque_nm, double rack_force_n,
-                                eps_result *r, const int angle, const int kingpin)
+                                eps_result *r, const int angle, const int kingpin,
+                                const unsigned on, const int cardan, const int libm)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
-	const unsigned on = f->on;
 	const double dt = d->dt_s, tau = d->rack.gain_m_rad;
 	double th1 = st->th1, th2 = st->th2, th3 = st->th3;
 	double w1 = st->w1, w2 = st->w2, w3 = st->w3;
@@ -185,7 +187,6 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	/* elastic and viscous couplings, eq. 4; K1, D1 act behind the intermediate shaft's
 	 * Cardan joints, which pass f' (t12) back to DOF 1 (steer_private.h) */
 	const double twist = th2 - th3;
-	const int cardan = s->cardan_amp != 0.0;
 	double th1c = th1, w1c = w1, gear = 1.0;
 	if (cardan) {
 		th1c = steer_cardan_angle(s, th1, &gear);
@@ -215,15 +216,15 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	/* friction at each DOF, eqs. 1-2, and the friction compensation's model (§2.6), in
 	 * the lanes of one vector (steer_lanes.h) */
 	steer_v4 z = st->z;
-	const steer_v4 fr =
-	        steer_lugre_fast4(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, f_rack, dt);
+	const steer_v4 fr = steer_lugre_fast4_k(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s},
+	                                        f_rack, dt, libm);
 	const double tf1 = fr[STEER_LANE_COL], tf2 = fr[STEER_LANE_TB];
 	const double tf3 = tau * fr[STEER_LANE_RACK];
 
 	/* the EPS, eq. 14 */
 	steer_eps_ctl_state cs = {st->comp_prev, st->comp_rate};
 	const double teps =
-	        steer_eps_control(s, theta_s, rate_s, tas, tbar, fr[STEER_LANE_COMP], &cs);
+	        steer_eps_control(s, on, theta_s, rate_s, tas, tbar, fr[STEER_LANE_COMP], &cs);
 
 	double t3 = t23 + teps + tau * f_rack - tf3; /* eq. 5, row 3 */
 	if (on & STEER_ON_RACK_DAMP)
@@ -294,7 +295,8 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	eps_load(s, &st);
 	const int rc = eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
 	                        in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
-	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN);
+	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN, s->fast.on,
+	                        s->cardan_amp != 0.0, s->fast.lanes.libm);
 	if (rc != CORE_OK)
 		return rc;
 	eps_store(s, &st);
@@ -307,7 +309,8 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
  * or rack force makes the new state non-finite (th1, th3), so it is told apart from a state
  * that went non-finite only then. */
 STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input *in, eps_state *st,
-                                     eps_result *r, int k, const int angle, const int kingpin)
+                                     eps_result *r, int k, const int angle, const int kingpin,
+                                     const unsigned on, const int cardan, const int libm)
 {
 	double angle_k = 0.0, f_rack = 0.0;
 	if (angle)
@@ -317,7 +320,7 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 		f_rack = in->rack_force_n + steer_rack_stop_force(in, tau * st->th3, tau * st->w3);
 	}
 	int rc = eps_core(s, st, angle_k, in->sw_rate_rad_s, in->driver_torque_nm, f_rack, r, angle,
-	                  kingpin);
+	                  kingpin, on, cardan, libm);
 	if (CORE_NEVER(rc != CORE_OK) && (!isfinite(angle_k) || !isfinite(f_rack)))
 		rc = CORE_EINVAL;
 	return rc;
@@ -329,7 +332,8 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
  * sub-step that failed in *failed (0: none). */
 STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input *in,
                                     steer_output *out, int *failed, const int angle,
-                                    const int kingpin)
+                                    const int kingpin, const unsigned on, const int cardan,
+                                    const int libm)
 {
 	const int n = in->n;
 	eps_state st;
@@ -337,9 +341,9 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
 	eps_load(s, &st);
 	int rc = CORE_OK, k;
 	for (k = 1; k < n && rc == CORE_OK; k++)
-		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin);
+		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin, on, cardan, libm);
 	if (rc == CORE_OK)
-		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin);
+		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin, on, cardan, libm);
 	k--; /* the last sub-step run */
 	eps_store(s, &st);
 	if (CORE_NEVER(rc != CORE_OK)) {
@@ -365,9 +369,16 @@ EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *i
                                   steer_output *out, int *failed)
 {
 	const int angle = s->fast.mode == STEER_DRIVE_ANGLE;
+	const unsigned on = s->fast.on;
+	const int cardan = s->cardan_amp != 0.0, libm = s->fast.lanes.libm;
 	if (s->fast.feedback == STEER_FEEDBACK_KINGPIN)
-		return angle ? eps_substeps(s, in, out, failed, 1, 1)
-		             : eps_substeps(s, in, out, failed, 0, 1);
-	return angle ? eps_substeps(s, in, out, failed, 1, 0)
-	             : eps_substeps(s, in, out, failed, 0, 0);
+		return angle ? eps_substeps(s, in, out, failed, 1, 1, on, cardan, libm)
+		             : eps_substeps(s, in, out, failed, 0, 1, on, cardan, libm);
+	/* rack-force feedback with every term, no Cardan joints: the terms as constants, the
+	 * same operations */
+	if ((on & STEER_EPS_ON_BRANCHES) == STEER_EPS_ON_FULL && !cardan && !libm)
+		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_FULL, 0, 0)
+		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_FULL, 0, 0);
+	return angle ? eps_substeps(s, in, out, failed, 1, 0, on, cardan, libm)
+	             : eps_substeps(s, in, out, failed, 0, 0, on, cardan, libm);
 }

@@ -55,7 +55,8 @@
 
 #include <math.h>
 
-/* Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion; tas_nm from
+/* Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion, for the terms `on` (s->fast.on,
+ * or a constant where the caller is specialised for it); tas_nm from
  * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator,
  * fcomp_nm the friction compensation's LuGre force at rate_s (the caller steps that model:
  * steer_lanes.h). *st holds the compensator's state before the step and gets it after
@@ -64,12 +65,11 @@ typedef struct steer_eps_ctl_state {
 	double comp_tas_prev_nm, comp_rate_nm_s;
 } steer_eps_ctl_state;
 static inline __attribute__((always_inline)) double
-steer_eps_control(steer_system *s, double theta_s, double rate_s, double tas_nm, double tbar_nm,
-                  double fcomp_nm, steer_eps_ctl_state *st)
+steer_eps_control(steer_system *s, const unsigned on, double theta_s, double rate_s, double tas_nm,
+                  double tbar_nm, double fcomp_nm, steer_eps_ctl_state *st)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
-	const unsigned on = f->on;
 	double t = 0.0;
 	double tas_pa = tas_nm; /* the TAS torque the boost table sees */
 	if (on & STEER_ON_COMP) {

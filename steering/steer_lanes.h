@@ -136,9 +136,10 @@ STEER_LANES_INLINE int steer_m4_any(steer_m4 m)
 enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
 
 /* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
- * forces (+0 where off) and the bristles after the step in *z. */
-STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
-                                              double load, double dt_s)
+ * forces (+0 where off) and the bristles after the step in *z. libm is l->libm, or a
+ * constant 0 where the caller is specialised for l->libm == 0. */
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                                double load, double dt_s, const int libm)
 {
 	const steer_v4 z0 = *z;
 	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
@@ -155,10 +156,10 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z
 	steer_v4 e = steer_v4_splat(0.0);
 	if (steer_m4_any(need))
 		e = steer_exp_neg4(l, t);
-	if (l->libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
-		const steer_m4 libm = ~beyond & ~(t >= -700.0);
+	if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
+		const steer_m4 far = ~beyond & ~(t >= -700.0);
 		for (int i = 0; i < 4; i++)
-			if (libm[i])
+			if (far[i])
 				e[i] = steer_exp_neg(t[i]);
 	}
 	const steer_v4 g = steer_v4_sel(beyond, fc, fc + (fs - fc) * e); /* seed 001 eq. 1 */
@@ -174,6 +175,12 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z
 	f = steer_v4_sel(bristles, f, sigma2v);
 	*z = steer_v4_sel(on, zn, z0);
 	return steer_v4_sel(on, f, steer_v4_splat(0.0));
+}
+
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                              double load, double dt_s)
+{
+	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm);
 }
 
 /* the lanes' constants from the elements (after steer_lugre_fast_derive) and their terms */

@@ -103,6 +103,16 @@ enum {
 	STEER_ON_ALIGNING = 1u << 16,    /* kingpin Ma */
 	STEER_ON_ADDED_SENSOR = 1u << 17 /* EPS added-sensor layout */
 };
+/* The terms of fast.on the EPS sub-step branches on (eps.c eps_core, steer_eps_control); the
+ * LuGre lanes' terms are the lanes' own selects. */
+#define STEER_EPS_ON_BRANCHES                                                                      \
+	(STEER_ON_STOP | STEER_ON_TB_DAMP | STEER_ON_RACK_DAMP | STEER_ON_ASSIST |                 \
+	 STEER_ON_RETURN | STEER_ON_ADAMP | STEER_ON_FCOMP | STEER_ON_COMP | STEER_ON_COMP_LEAD |  \
+	 STEER_ON_ADDED_SENSOR)
+/* Every EPS function with the compensator's lead, the stock layout, the stop and both dampings
+ * (assets/steering/eps_car.cfg): steer_eps_substeps has these as constants (with rack-force
+ * feedback, no Cardan joints, no LuGre lane that needs libm) */
+#define STEER_EPS_ON_FULL (STEER_EPS_ON_BRANCHES & ~STEER_ON_ADDED_SENSOR)
 void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 

@@ -843,18 +843,25 @@ static int step_late_failure(steer_system *a, steer_system *b, const steer_input
  * same sub-step and leaves the same state. */
 static int substeps_match_substep(void)
 {
-	steer_def defs[4] = {steer_default_def(STEER_EPS), steer_default_def(STEER_EPS),
-	                     steer_default_def(STEER_HYDRAULIC), steer_default_def(STEER_EPS)};
+	steer_def defs[5] = {steer_default_def(STEER_EPS), steer_default_def(STEER_EPS),
+	                     steer_default_def(STEER_HYDRAULIC), steer_default_def(STEER_EPS),
+	                     steer_default_def(STEER_EPS)};
 	defs[1].layout = STEER_LAYOUT_ADDED_SENSOR;
 	defs[0].column.cardan.ratio_amplitude = 0.03;
 	defs[3].column.friction.coulomb_nm = 0.0; /* a lane with exp() beyond -700 */
+	/* defs[4]: the default EPS, every term: with rack-force feedback steer_substeps takes
+	 * its form with the terms as constants (eps.c, STEER_EPS_ON_FULL) */
 	static steer_system a, b;
 	int stopped = 0, failures = 0, late = 0;
-	for (int k = 0; k < 4; k++)
+	for (int k = 0; k < 5; k++)
 		for (int mode = 0; mode < 2; mode++)
 			for (int fb = 0; fb < 2; fb++) {
 				steer_init(&a, &defs[k]);
 				steer_init(&b, &defs[k]);
+				if (k == 4)
+					ENSURE((a.fast.on & STEER_EPS_ON_BRANCHES) ==
+					               STEER_EPS_ON_FULL &&
+					       a.cardan_amp == 0.0 && !a.fast.lanes.libm);
 				const int n = k == 1 ? 7 : 10;
 				steer_input in;
 				memset(&in, 0, sizeof in);
