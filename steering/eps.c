@@ -216,8 +216,9 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	/* friction at each DOF, eqs. 1-2, and the friction compensation's model (§2.6), in
 	 * the lanes of one vector (steer_lanes.h) */
 	steer_v4 z = st->z;
-	const steer_v4 fr = steer_lugre_fast4_k(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s},
-	                                        f_rack, dt, libm);
+	const steer_v4 fr =
+	        steer_lugre_fast4_k(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, f_rack, dt, libm,
+	                            (on & STEER_EPS_ON_FULL) == STEER_EPS_ON_FULL);
 	const double tf1 = fr[STEER_LANE_COL], tf2 = fr[STEER_LANE_TB];
 	const double tf3 = tau * fr[STEER_LANE_RACK];
 
@@ -335,6 +336,10 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
                                     const int kingpin, const unsigned on, const int cardan,
                                     const int libm)
 {
+	/* a copy the compiler knows nothing else writes (the tables' caches in s are written
+	 * every sub-step): its fields, and (a1 - a0), are read once */
+	const steer_substeps_input in_copy = *in;
+	in = &in_copy;
 	const int n = in->n;
 	eps_state st;
 	eps_result r, r_unread;
@@ -376,7 +381,7 @@ EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *i
 		             : eps_substeps(s, in, out, failed, 0, 1, on, cardan, libm);
 	/* rack-force feedback with every term, no Cardan joints: the terms as constants, the
 	 * same operations */
-	if ((on & STEER_EPS_ON_BRANCHES) == STEER_EPS_ON_FULL && !cardan && !libm)
+	if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_FULL && !cardan && !libm)
 		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_FULL, 0, 0)
 		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_FULL, 0, 0);
 	return angle ? eps_substeps(s, in, out, failed, 1, 0, on, cardan, libm)

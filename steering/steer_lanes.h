@@ -137,9 +137,11 @@ enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
 
 /* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
  * forces (+0 where off) and the bristles after the step in *z. libm is l->libm, or a
- * constant 0 where the caller is specialised for l->libm == 0. */
+ * constant 0 where the caller is specialised for l->libm == 0; all_on a constant 1 where it
+ * is specialised for every lane in use (l->on all -1), else 0. */
 STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
-                                                double load, double dt_s, const int libm)
+                                                double load, double dt_s, const int libm,
+                                                const int all_on)
 {
 	const steer_v4 z0 = *z;
 	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
@@ -149,7 +151,8 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	const steer_v4 x = v * vs_inv, x2 = x * x;
 	const steer_v4 t = -x2;
 	const steer_m4 beyond = x2 > x2_fc;
-	const steer_m4 on = (steer_m4)steer_v4_load((const double *)l->on);
+	const steer_m4 on = all_on ? (steer_m4){-1, -1, -1, -1}
+	                           : (steer_m4)steer_v4_load((const double *)l->on);
 	/* e^t only when a lane in use takes it: beyond x2_fc a lane's g is Fc, and a lane not in
 	 * use is selected away at the end */
 	const steer_m4 need = ~beyond & on;
@@ -173,6 +176,10 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	const steer_m4 bristles = g > 0.0;
 	zn = steer_v4_sel(bristles, zn, steer_v4_splat(0.0));
 	f = steer_v4_sel(bristles, f, sigma2v);
+	if (all_on) {
+		*z = zn;
+		return f;
+	}
 	*z = steer_v4_sel(on, zn, z0);
 	return steer_v4_sel(on, f, steer_v4_splat(0.0));
 }
@@ -180,7 +187,7 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
                                               double load, double dt_s)
 {
-	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm);
+	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm, 0);
 }
 
 /* the lanes' constants from the elements (after steer_lugre_fast_derive) and their terms */

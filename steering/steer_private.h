@@ -103,16 +103,17 @@ enum {
 	STEER_ON_ALIGNING = 1u << 16,    /* kingpin Ma */
 	STEER_ON_ADDED_SENSOR = 1u << 17 /* EPS added-sensor layout */
 };
-/* The terms of fast.on the EPS sub-step branches on (eps.c eps_core, steer_eps_control); the
- * LuGre lanes' terms are the lanes' own selects. */
-#define STEER_EPS_ON_BRANCHES                                                                      \
+/* The terms of fast.on the EPS sub-step reads: its branches (eps.c eps_core,
+ * steer_eps_control) and its LuGre lanes (steer_lanes.h) */
+#define STEER_EPS_ON_LANES (STEER_ON_COL_FR | STEER_ON_TB_FR | STEER_ON_RACK_FR | STEER_ON_FCOMP)
+#define STEER_EPS_ON_SUBSTEP                                                                       \
 	(STEER_ON_STOP | STEER_ON_TB_DAMP | STEER_ON_RACK_DAMP | STEER_ON_ASSIST |                 \
-	 STEER_ON_RETURN | STEER_ON_ADAMP | STEER_ON_FCOMP | STEER_ON_COMP | STEER_ON_COMP_LEAD |  \
-	 STEER_ON_ADDED_SENSOR)
-/* Every EPS function with the compensator's lead, the stock layout, the stop and both dampings
- * (assets/steering/eps_car.cfg): steer_eps_substeps has these as constants (with rack-force
- * feedback, no Cardan joints, no LuGre lane that needs libm) */
-#define STEER_EPS_ON_FULL (STEER_EPS_ON_BRANCHES & ~STEER_ON_ADDED_SENSOR)
+	 STEER_ON_RETURN | STEER_ON_ADAMP | STEER_ON_COMP | STEER_ON_COMP_LEAD |                   \
+	 STEER_ON_ADDED_SENSOR | STEER_EPS_ON_LANES)
+/* Every EPS function with the compensator's lead, the stock layout, the stop, both dampings and
+ * LuGre at every DOF (assets/steering/eps_car.cfg): steer_eps_substeps has these as constants
+ * (with rack-force feedback, no Cardan joints, no LuGre lane that needs libm) */
+#define STEER_EPS_ON_FULL (STEER_EPS_ON_SUBSTEP & ~STEER_ON_ADDED_SENSOR)
 void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 
@@ -182,7 +183,7 @@ static __attribute__((noinline, unused)) double steer_table_eval_search(steer_ta
  * is). */
 static inline double steer_table_eval(steer_table *t, double x)
 {
-	if (x >= t->seg_x0 && x < t->seg_x1)
+	if (__builtin_expect(x >= t->seg_x0 && x < t->seg_x1, 1))
 		return t->seg_y + t->seg_slope * (x - t->seg_x0);
 	if (x >= t->x_last)
 		return t->y_last;
@@ -264,7 +265,7 @@ steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
  * stay there and give the same. */
 static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, double x)
 {
-	if (x >= p->row_x0 && x < p->row_x1)
+	if (__builtin_expect(x >= p->row_x0 && x < p->row_x1, 1))
 		return p->row_y + p->row_slope * (x - p->row_x0);
 	return steer_table2_eval_search(p, t, x);
 }

@@ -859,7 +859,7 @@ static int substeps_match_substep(void)
 				steer_init(&a, &defs[k]);
 				steer_init(&b, &defs[k]);
 				if (k == 4)
-					ENSURE((a.fast.on & STEER_EPS_ON_BRANCHES) ==
+					ENSURE((a.fast.on & STEER_EPS_ON_SUBSTEP) ==
 					               STEER_EPS_ON_FULL &&
 					       a.cardan_amp == 0.0 && !a.fast.lanes.libm);
 				const int n = k == 1 ? 7 : 10;
