@@ -209,7 +209,19 @@ static inline double steer_table2_at(const steer_table2 *p, const core_lut2 *t, 
 	return p->scale * (fy == 0.0 ? a : fy == 1.0 ? b : a + (b - a) * fy);
 }
 
-/* Holds y (steer_prepare): the rows around it, the ends, no segment formed yet. */
+/* The blend of the held rows along x segment i (steer_table2_eval's first test) */
+static inline void steer_table2_row_set(steer_table2 *p, const core_lut2 *t, int i)
+{
+	const double ya = steer_table2_at(p, t, i), yb = steer_table2_at(p, t, i + 1);
+	p->row_y = ya;
+	p->row_slope = (yb - ya) * p->inv_dx[i];
+	p->row_seg = i;
+	p->row_x0 = t->x[i];
+	p->row_x1 = t->x[i + 1];
+}
+
+/* Holds y (steer_prepare): the rows around it, the ends, and the blend along the segment of
+ * the last evaluation (where the next one starts: the same blend it would form there). */
 static inline void steer_table2_hold(steer_table2 *p, const core_lut2 *t, double y, double scale)
 {
 	core_lut_seg sy;
@@ -222,6 +234,8 @@ static inline void steer_table2_hold(steer_table2 *p, const core_lut2 *t, double
 	p->y_last = steer_table2_at(p, t, t->nx - 1);
 	p->row_seg = -1;
 	p->row_x0 = p->row_x1 = NAN;
+	if (p->n >= 2)
+		steer_table2_row_set(p, t, p->seg);
 }
 
 /* steer_table2_eval outside the held segment */
@@ -248,14 +262,8 @@ steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
 		while (x >= xs[i + 1]);
 		p->seg = i;
 	}
-	if (i != p->row_seg) {
-		const double ya = steer_table2_at(p, t, i), yb = steer_table2_at(p, t, i + 1);
-		p->row_y = ya;
-		p->row_slope = (yb - ya) * p->inv_dx[i];
-		p->row_seg = i;
-		p->row_x0 = xs[i];
-		p->row_x1 = xs[i + 1];
-	}
+	if (i != p->row_seg)
+		steer_table2_row_set(p, t, i);
 	return p->row_y + p->row_slope * (x - xs[i]);
 }
 
