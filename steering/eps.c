@@ -379,11 +379,14 @@ EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *i
 	if (s->fast.feedback == STEER_FEEDBACK_KINGPIN)
 		return angle ? eps_substeps(s, in, out, failed, 1, 1, on, cardan, libm)
 		             : eps_substeps(s, in, out, failed, 0, 1, on, cardan, libm);
-	/* rack-force feedback with every term, no Cardan joints: the terms as constants, the
-	 * same operations */
+	/* rack-force feedback with every term, or every term but the EPS functions, no Cardan
+	 * joints: the terms as constants, the same operations */
 	if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_FULL && !cardan && !libm)
 		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_FULL, 0, 0)
 		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_FULL, 0, 0);
+	if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_MANUAL && !cardan && !libm)
+		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_MANUAL, 0, 0)
+		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_MANUAL, 0, 0);
 	return angle ? eps_substeps(s, in, out, failed, 1, 0, on, cardan, libm)
 	             : eps_substeps(s, in, out, failed, 0, 0, on, cardan, libm);
 }

@@ -114,6 +114,11 @@ enum {
  * LuGre at every DOF (assets/steering/eps_car.cfg): steer_eps_substeps has these as constants
  * (with rack-force feedback, no Cardan joints, no LuGre lane that needs libm) */
 #define STEER_EPS_ON_FULL (STEER_EPS_ON_SUBSTEP & ~STEER_ON_ADDED_SENSOR)
+/* The same steering without its EPS functions (the manual rack of
+ * assets/vehicles/steering/ev_manual.cfg: assist, return, damping and friction compensation
+ * at gain 0); steer_eps_substeps has these as constants too */
+#define STEER_EPS_ON_MANUAL                                                                        \
+	(STEER_EPS_ON_FULL & ~(STEER_ON_ASSIST | STEER_ON_RETURN | STEER_ON_ADAMP | STEER_ON_FCOMP))
 void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 

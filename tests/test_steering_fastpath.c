@@ -843,9 +843,12 @@ static int step_late_failure(steer_system *a, steer_system *b, const steer_input
  * same sub-step and leaves the same state. */
 static int substeps_match_substep(void)
 {
-	steer_def defs[5] = {steer_default_def(STEER_EPS), steer_default_def(STEER_EPS),
+	steer_def defs[6] = {steer_default_def(STEER_EPS),       steer_default_def(STEER_EPS),
 	                     steer_default_def(STEER_HYDRAULIC), steer_default_def(STEER_EPS),
-	                     steer_default_def(STEER_EPS)};
+	                     steer_default_def(STEER_EPS),       steer_default_def(STEER_EPS)};
+	/* defs[5]: the EPS without its functions (STEER_EPS_ON_MANUAL) */
+	defs[5].assist.gain = defs[5].active_return.gain_nm_s_rad = 0.0;
+	defs[5].active_damping.gain = defs[5].friction_comp.gain = 0.0;
 	defs[1].layout = STEER_LAYOUT_ADDED_SENSOR;
 	defs[0].column.cardan.ratio_amplitude = 0.03;
 	defs[3].column.friction.coulomb_nm = 0.0; /* a lane with exp() beyond -700 */
@@ -853,14 +856,15 @@ static int substeps_match_substep(void)
 	 * its form with the terms as constants (eps.c, STEER_EPS_ON_FULL) */
 	static steer_system a, b;
 	int stopped = 0, failures = 0, late = 0;
-	for (int k = 0; k < 5; k++)
+	for (int k = 0; k < 6; k++)
 		for (int mode = 0; mode < 2; mode++)
 			for (int fb = 0; fb < 2; fb++) {
 				steer_init(&a, &defs[k]);
 				steer_init(&b, &defs[k]);
-				if (k == 4)
+				if (k >= 4)
 					ENSURE((a.fast.on & STEER_EPS_ON_SUBSTEP) ==
-					               STEER_EPS_ON_FULL &&
+					               (k == 4 ? STEER_EPS_ON_FULL
+					                       : STEER_EPS_ON_MANUAL) &&
 					       a.cardan_amp == 0.0 && !a.fast.lanes.libm);
 				const int n = k == 1 ? 7 : 10;
 				steer_input in;
