@@ -68,56 +68,33 @@ STEER_LANES_INLINE steer_v4 steer_v4_abs(steer_v4 x)
 	return (steer_v4)((steer_m4)x & 0x7fffffffffffffffLL);
 }
 
-/* steer_exp_neg's constants in the order steer_exp_neg4 takes them (exp_c of steer_lugre4,
- * formed by steer_lanes_derive) */
-enum {
-	STEER_EXP_INV_LN2,
-	STEER_EXP_SHIFT,
-	STEER_EXP_LN2_HI,
-	STEER_EXP_LN2_LO,
-	STEER_EXP_P13, /* 1/13!, then 1/12! ... 1/2!, 1 */
-	STEER_EXP_ONE = STEER_EXP_P13 + 12,
-	STEER_EXP_COUNT
-};
-static const double steer_exp_consts[STEER_EXP_COUNT] = {
-        0x1.71547652b82fep0,   /* 1 / ln 2 */
-        0x1.8p52,              /* 1.5 2^52: the shift that rounds to an integer */
-        0x1.62e42fee00000p-1,  /* ln2_hi */
-        0x1.a39ef35793c76p-33, /* ln2_lo */
-        1.0 / 6227020800.0,    /* 1/13! */
-        1.0 / 479001600.0,
-        1.0 / 39916800.0,
-        1.0 / 3628800.0,
-        1.0 / 362880.0,
-        1.0 / 40320.0,
-        1.0 / 5040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
-        1.0,
-};
-
 /* steer_exp_neg per lane, for -700 <= t <= 0; other lanes get some value (the caller
- * selects them away or replaces them). The constants come from l->exp_c (the same values
- * as steer_exp_neg's literals: the same operations in the same order, the same bits). */
-STEER_LANES_INLINE steer_v4 steer_exp_neg4(const steer_lugre4 *l, steer_v4 t)
+ * selects them away or replaces them) */
+STEER_LANES_INLINE steer_v4 steer_exp_neg4(steer_v4 t)
 {
-#define EXP_C(i) steer_v4_load(l->exp_c[i])
-	const steer_v4 u = t * EXP_C(STEER_EXP_INV_LN2) + EXP_C(STEER_EXP_SHIFT);
-	const steer_v4 kd = u - EXP_C(STEER_EXP_SHIFT); /* the nearest integer */
-	const steer_v4 r = (t - kd * EXP_C(STEER_EXP_LN2_HI)) - kd * EXP_C(STEER_EXP_LN2_LO);
-	steer_v4 p = EXP_C(STEER_EXP_P13); /* 1/13! */
-	for (int i = STEER_EXP_P13 + 1; i <= STEER_EXP_ONE; i++)
-		p = p * r + EXP_C(i); /* 1/12! ... 1/2!, 1 */
-	p = p * r + EXP_C(STEER_EXP_ONE);
-#undef EXP_C
-	/* k from u's bits: u = 1.5 2^52 + k, one binade, a unit in the last place 1; 2^k from
-	 * k + 1023, exp_bias = 1023 - the bits of 1.5 2^52 (mod 2^64) */
-	steer_u4 bias;
-	memcpy(&bias, l->exp_bias, sizeof bias);
-	const steer_v4 scale = (steer_v4)(((steer_u4)u + bias) << 52); /* 2^k */
+	const double shift = 0x1.8p52, inv_ln2 = 0x1.71547652b82fep0;
+	const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
+	const steer_v4 u = t * inv_ln2 + shift;
+	const steer_v4 kd = u - shift; /* the nearest integer */
+	const steer_v4 r = (t - kd * ln2_hi) - kd * ln2_lo;
+	steer_v4 p = steer_v4_splat(1.0 / 6227020800.0); /* 1/13! */
+	p = p * r + 1.0 / 479001600.0;                   /* 1/12! */
+	p = p * r + 1.0 / 39916800.0;                    /* 1/11! */
+	p = p * r + 1.0 / 3628800.0;                     /* 1/10! */
+	p = p * r + 1.0 / 362880.0;                      /* 1/9! */
+	p = p * r + 1.0 / 40320.0;                       /* 1/8! */
+	p = p * r + 1.0 / 5040.0;                        /* 1/7! */
+	p = p * r + 1.0 / 720.0;                         /* 1/6! */
+	p = p * r + 1.0 / 120.0;                         /* 1/5! */
+	p = p * r + 1.0 / 24.0;                          /* 1/4! */
+	p = p * r + 1.0 / 6.0;                           /* 1/3! */
+	p = p * r + 0.5;                                 /* 1/2! */
+	p = p * r + 1.0;
+	p = p * r + 1.0;
+	/* k from u's bits: u = 1.5 2^52 + k, one binade, a unit in the last place 1 */
+	const unsigned long long shift_bits = 0x4338000000000000ULL;
+	const steer_u4 k = (steer_u4)u - shift_bits;
+	const steer_v4 scale = (steer_v4)((k + 1023u) << 52); /* 2^k */
 	return p * scale;
 }
 
@@ -158,7 +135,7 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	const steer_m4 need = ~beyond & on;
 	steer_v4 e = steer_v4_splat(0.0);
 	if (steer_m4_any(need))
-		e = steer_exp_neg4(l, t);
+		e = steer_exp_neg4(t);
 	if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
 		const steer_m4 far = ~beyond & ~(t >= -700.0);
 		for (int i = 0; i < 4; i++)
@@ -195,11 +172,6 @@ static inline void steer_lanes_derive(steer_lugre4 *p, const steer_lugre *const 
                                       const int on[4])
 {
 	p->libm = 0;
-	for (int j = 0; j < STEER_EXP_COUNT; j++)
-		for (int i = 0; i < 4; i++)
-			p->exp_c[j][i] = steer_exp_consts[j];
-	for (int i = 0; i < 4; i++)
-		p->exp_bias[i] = 1023u - 0x4338000000000000ULL;
 	for (int i = 0; i < 4; i++) {
 		const steer_lugre *l = el[i];
 		p->vs_inv[i] = l->vs_inv;

@@ -277,10 +277,6 @@ typedef struct steer_lugre4 {
 	double s0_inv[4], s0_dt[4], sigma0[4], s1_dt[4], sigma2[4];
 	long long on[4]; /* -1: the lane's term is evaluated (fast.on) */
 	int libm;        /* a lane in use may need exp() beyond -700 (steer_lanes.h) */
-	/* steer_exp_neg4's constants, each in four lanes (steer_lanes.h STEER_EXP_*): read from
-	 * here, where the sub-step takes them as operands */
-	double exp_c[17][4];
-	unsigned long long exp_bias[4];
 } steer_lugre4;
 
 /* What the sub-step needs, formed once: from the def and the terms at init
