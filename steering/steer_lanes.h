@@ -30,6 +30,10 @@
 
 #include "steer_private.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 /* The vectors are passed between inlined helpers only; the ABI note about 32-byte
  * vectors without AVX does not concern them. */
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -37,6 +41,7 @@
 typedef double steer_v4 __attribute__((vector_size(32)));
 typedef long long steer_m4 __attribute__((vector_size(32)));
 typedef unsigned long long steer_u4 __attribute__((vector_size(32)));
+typedef long long steer_m2 __attribute__((vector_size(16)));
 
 #define STEER_LANES_INLINE static inline __attribute__((always_inline))
 
@@ -93,12 +98,27 @@ STEER_LANES_INLINE steer_v4 steer_exp_neg4(steer_v4 t)
 	return p * scale;
 }
 
+/* any lane of m set (m: -1 or 0 per lane): on x86-64 the sign bits of the two halves'
+ * OR (movmskpd, SSE2, so in both builds of eps.c) */
+STEER_LANES_INLINE int steer_m4_any(steer_m4 m)
+{
+#if defined(__SSE2__)
+	const steer_m2 lo = {m[0], m[1]}, hi = {m[2], m[3]};
+	return _mm_movemask_pd((__m128d)(lo | hi)) != 0;
+#else
+	return (m[0] | m[1] | m[2] | m[3]) != 0;
+#endif
+}
+
 enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
 
 /* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
- * forces (+0 where off) and the bristles after the step in *z. */
-STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
-                                              double load, double dt_s)
+ * forces (+0 where off) and the bristles after the step in *z. libm is l->libm, or a
+ * constant 0 where the caller is specialised for l->libm == 0; all_on a constant 1 where it
+ * is specialised for every lane in use (l->on all -1), else 0. */
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                                double load, double dt_s, const int libm,
+                                                const int all_on)
 {
 	const steer_v4 z0 = *z;
 	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
@@ -107,12 +127,19 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z
 	const steer_v4 fc = steer_v4_load(l->fc) + add, fs = steer_v4_load(l->fs) + add;
 	const steer_v4 x = v * vs_inv, x2 = x * x;
 	const steer_v4 t = -x2;
-	steer_v4 e = steer_exp_neg4(t);
 	const steer_m4 beyond = x2 > x2_fc;
-	if (l->libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
-		const steer_m4 libm = ~beyond & ~(t >= -700.0);
+	const steer_m4 on = all_on ? (steer_m4){-1, -1, -1, -1}
+	                           : (steer_m4)steer_v4_load((const double *)l->on);
+	/* e^t only when a lane in use takes it: beyond x2_fc a lane's g is Fc, and a lane not in
+	 * use is selected away at the end */
+	const steer_m4 need = ~beyond & on;
+	steer_v4 e = steer_v4_splat(0.0);
+	if (steer_m4_any(need))
+		e = steer_exp_neg4(t);
+	if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
+		const steer_m4 far = ~beyond & ~(t >= -700.0);
 		for (int i = 0; i < 4; i++)
-			if (libm[i])
+			if (far[i])
 				e[i] = steer_exp_neg(t[i]);
 	}
 	const steer_v4 g = steer_v4_sel(beyond, fc, fc + (fs - fc) * e); /* seed 001 eq. 1 */
@@ -126,9 +153,18 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z
 	const steer_m4 bristles = g > 0.0;
 	zn = steer_v4_sel(bristles, zn, steer_v4_splat(0.0));
 	f = steer_v4_sel(bristles, f, sigma2v);
-	const steer_m4 on = (steer_m4)steer_v4_load((const double *)l->on);
+	if (all_on) {
+		*z = zn;
+		return f;
+	}
 	*z = steer_v4_sel(on, zn, z0);
 	return steer_v4_sel(on, f, steer_v4_splat(0.0));
+}
+
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                              double load, double dt_s)
+{
+	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm, 0);
 }
 
 /* the lanes' constants from the elements (after steer_lugre_fast_derive) and their terms */
