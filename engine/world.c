@@ -764,25 +764,37 @@ double eng_joint_rate(const eng_world *w, int joint)
 	return 0.0;
 }
 
+/* The joint's force f and moment t about the COM of its body a (side 0) or b
+ * (side 1). Inlined: where t is not read, its sums are not formed. */
+static inline __attribute__((always_inline)) void joint_wrench_com(const eng_world *w, int joint,
+                                                                   int side, double f[3],
+                                                                   double t[3])
+{
+	const eng_joint *j = &w->joint[joint];
+	v3_set(f, 0, 0, 0);
+	v3_set(t, 0, 0, 0);
+	if (w->kind == ENG_ODE) {
+		eng_ode_joint_wrench(w, joint, side, f, t);
+		return;
+	}
+	for (int r = 0; r < j->nrows; r++) {
+		double jj[6];
+		eng_mls_row_jacobian(w, j->row0 + r, side, jj);
+		double l = eng_mls_lambda(w, j, r);
+		for (int k = 0; k < 3; k++) {
+			f[k] -= jj[k] * l;
+			t[k] -= jj[3 + k] * l;
+		}
+	}
+}
+
 void eng_joint_force(const eng_world *w, int joint, int on_b, const double at_world[3],
                      double f_n[3], double m_nm[3])
 {
 	const eng_joint *j = &w->joint[joint];
-	double f[3] = {0, 0, 0}, t[3] = {0, 0, 0}, xb[3];
+	double f[3], t[3], xb[3];
 	int b = on_b ? j->b : j->a;
-	if (w->kind == ENG_ODE) {
-		eng_ode_joint_wrench(w, joint, on_b, f, t);
-	} else {
-		for (int r = 0; r < j->nrows; r++) {
-			double jj[6];
-			eng_mls_row_jacobian(w, j->row0 + r, on_b, jj);
-			double l = eng_mls_lambda(w, j, r);
-			for (int k = 0; k < 3; k++) {
-				f[k] -= jj[k] * l;
-				t[k] -= jj[3 + k] * l;
-			}
-		}
-	}
+	joint_wrench_com(w, joint, on_b, f, t);
 	/* moment about the named point: t (about the COM) + (x - at) x f */
 	if (b == ENG_GROUND) {
 		/* ground: the wrench of body b reversed, about the same point */
@@ -805,19 +817,8 @@ void eng_joint_force_only(const eng_world *w, int joint, int on_b, double f_n[3]
 	/* ground: the force on body b reversed (as eng_joint_force) */
 	const int ground = (on_b ? j->b : j->a) == ENG_GROUND;
 	const int side = ground ? 1 : on_b;
-	double f[3] = {0, 0, 0};
-	if (w->kind == ENG_ODE) {
-		double t[3];
-		eng_ode_joint_wrench(w, joint, side, f, t);
-	} else {
-		for (int r = 0; r < j->nrows; r++) {
-			double jj[6];
-			eng_mls_row_jacobian(w, j->row0 + r, side, jj);
-			double l = eng_mls_lambda(w, j, r);
-			for (int k = 0; k < 3; k++)
-				f[k] -= jj[k] * l;
-		}
-	}
+	double f[3], t[3];
+	joint_wrench_com(w, joint, side, f, t);
 	if (ground)
 		v3_scale(f_n, f, -1.0);
 	else
