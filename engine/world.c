@@ -766,9 +766,8 @@ double eng_joint_rate(const eng_world *w, int joint)
 
 /* The joint's force f and moment t about the COM of its body a (side 0) or b
  * (side 1). Inlined: where t is not read, its sums are not formed. */
-static inline __attribute__((always_inline)) void joint_wrench_com(const eng_world *w, int joint,
-                                                                   int side, double f[3],
-                                                                   double t[3])
+static inline __attribute__((always_inline)) void
+joint_wrench_com(const eng_world *w, int joint, int side, double f[3], double t[3])
 {
 	const eng_joint *j = &w->joint[joint];
 	v3_set(f, 0, 0, 0);
@@ -872,11 +871,11 @@ void eng_springs_apply(eng_world *w)
 	}
 }
 
-int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness_n_m,
-                      core_err *e)
+int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness_n_m, core_err *e)
 {
 	if (w->finalized)
-		return core_errorf(e, CORE_EINVAL, "engine: spring coupling added after the first step");
+		return core_errorf(e, CORE_EINVAL,
+		                   "engine: spring coupling added after the first step");
 	if (w->ncp >= ENG_MAX_COUPLES)
 		return core_errorf(e, CORE_ERANGE, "engine: more than ENG_MAX_COUPLES=%d",
 		                   ENG_MAX_COUPLES);
@@ -885,10 +884,9 @@ int eng_spring_couple(eng_world *w, int spring_a, int spring_b, double stiffness
 		return core_errorf(e, CORE_EINVAL, "engine: spring coupling: bad springs %d, %d",
 		                   spring_a, spring_b);
 	if (!(stiffness_n_m >= 0.0) || !isfinite(stiffness_n_m))
-		return core_errorf(e, CORE_ERANGE,
-		                   "engine: spring coupling '%s'-'%s': stiffness %g N/m",
-		                   w->spring[spring_a].name, w->spring[spring_b].name,
-		                   stiffness_n_m);
+		return core_errorf(
+		        e, CORE_ERANGE, "engine: spring coupling '%s'-'%s': stiffness %g N/m",
+		        w->spring[spring_a].name, w->spring[spring_b].name, stiffness_n_m);
 	w->couple[w->ncp] = (eng_couple){spring_a, spring_b, stiffness_n_m};
 	return w->ncp++;
 }
