@@ -3,6 +3,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/mman.h>
 #include <time.h>
 
 int core_errorf(core_err *e, int code, const char *fmt, ...)
@@ -51,6 +52,18 @@ long long core_now_ns(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+void *core_alloc_pages(size_t bytes)
+{
+	void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+	return p == MAP_FAILED ? NULL : p;
+}
+
+void core_free_pages(void *p, size_t bytes)
+{
+	if (p)
+		munmap(p, bytes);
 }
 
 #if defined(__SANITIZE_ADDRESS__)

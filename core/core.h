@@ -83,6 +83,14 @@ const char *core_unit_suggest(const char *unit);
 /* Monotonic time in nanoseconds (CLOCK_MONOTONIC). */
 long long core_now_ns(void);
 
+/* Zeroed, page-aligned memory straight from the kernel (mmap), for a large
+ * struct of fixed capacity of which a run touches a part: pages never
+ * touched are never faulted in or cleared (a page fault costs some 4 us on
+ * the VM this runs on; the massless solver's 315 KiB once cost 80 of them).
+ * NULL when out of memory. Free with core_free_pages and the same size. */
+void *core_alloc_pages(size_t bytes);
+void core_free_pages(void *p, size_t bytes);
+
 /* min/median/max/mean and the 99th and 99.9th percentiles (linear
  * interpolation between order statistics) over n samples, sorted in place.
  * NaN samples sort last and are left out; all fields are NaN when no number

@@ -135,17 +135,18 @@ struct eng_mls {
 
 int eng_mls_create(eng_world *w, core_err *e)
 {
-	/* the star path's vectors want their own alignment */
-	w->mls = aligned_alloc(_Alignof(eng_mls), sizeof *w->mls);
+	/* zeroed pages (aligned for the star path's vectors); most of the
+	 * general path's capacity is never touched on the star path */
+	_Static_assert(_Alignof(eng_mls) <= 4096, "eng_mls: page alignment suffices");
+	w->mls = core_alloc_pages(sizeof *w->mls);
 	if (!w->mls)
 		return core_errorf(e, CORE_ENOMEM, "massless: out of memory");
-	memset(w->mls, 0, sizeof *w->mls);
 	return 0;
 }
 
 void eng_mls_destroy(eng_world *w)
 {
-	free(w->mls);
+	core_free_pages(w->mls, sizeof *w->mls);
 	w->mls = NULL;
 }
 
