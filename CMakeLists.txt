@@ -36,6 +36,8 @@ if(NOT STEERLAB_SANITIZE AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)
 	endif()
 endif()
 
+include(cmake/pgo.cmake)
+
 find_package(PkgConfig REQUIRED)
 find_library(M_LIB m REQUIRED)
 
@@ -53,3 +55,7 @@ add_subdirectory(haptics)
 add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(tests)
+
+if(STEERLAB_PGO_ACTIVE)
+	steerlab_pgo_after_training(${CMAKE_SOURCE_DIR})
+endif()
