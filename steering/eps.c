@@ -147,9 +147,17 @@ STEER_LANES_INLINE void eps_output(const steer_system *s, const eps_state *st, c
 	out->rack_force_n = r->f_rack;
 }
 
+/* The road wheel's angle or rate from the rack's (rack-force feedback), x = th3 or w3 */
+#define EPS_WHEEL(tau, x, f) ((tau) * (x) * (f)->inv_arm)
+
 /* One sub-step from *st (after steer_prepare; the terms in `on`, s->fast.on (steer_private.h),
- * the Cardan joints when `cardan` (s->cardan_amp != 0) and libm as s->fast.lanes.libm: those
- * three are the fields' values, or constants where the caller is specialised for them):
+ * the Cardan joints when `cardan` (s->cardan_amp != 0), libm as s->fast.lanes.libm and
+ * bristles as s->fast.lanes.bristles (or 0): those are the fields' values, or constants where
+ * the caller is specialised for them; `rest` 1 only in the angle drive for a sub-step after
+ * the first of a steer_substeps call, where the rate is the previous sub-step's; `lazy` 1
+ * only with rack-force feedback where eps_lazy_ok holds, for a sub-step of steer_substeps:
+ * the road wheel's angle and rate are left to eps_substeps, formed from the last good
+ * state, and the finite check leaves out what eps_lazy_ok shows finite):
  * the angle drive's sw_angle, sw_rate, or the torque drive's driver torque, and with
  * rack-force feedback the rack force; angle and kingpin are s->fast's drive and feedback
  * (constants where the caller is specialised for them). *st and *r are written only once the new
@@ -157,7 +165,8 @@ STEER_LANES_INLINE void eps_output(const steer_system *s, const eps_state *st, c
 STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_rad,
                                 double sw_rate_rad_s, double driver_torque_nm, double rack_force_n,
                                 eps_result *r, const int angle, const int kingpin,
-                                const unsigned on, const int cardan, const int libm)
+                                const unsigned on, const int cardan, const int libm,
+                                const int bristles, const int rest, const int lazy)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
@@ -218,7 +227,7 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	steer_v4 z = st->z;
 	const steer_v4 fr =
 	        steer_lugre_fast4_k(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, f_rack, dt, libm,
-	                            (on & STEER_EPS_ON_FULL) == STEER_EPS_ON_FULL);
+	                            (on & STEER_EPS_ON_FULL) == STEER_EPS_ON_FULL, bristles);
 	const double tf1 = fr[STEER_LANE_COL], tf2 = fr[STEER_LANE_TB];
 	const double tf3 = tau * fr[STEER_LANE_RACK];
 
@@ -233,7 +242,12 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	const double a2 = (t12 - t23 - tf2) * f->inv_j1;
 	const double a3 = t3 * f->inv_j2;
 	double a1, rim;
-	if (angle) {
+	if (angle && rest) {
+		/* the rate is the previous sub-step's: a1 = (w1 - w1) / dt = +0, and
+		 * J1 a1 = +0 (J1 > 0), which the + 0.0 keeps (a -0 of t12w becomes +0) */
+		a1 = 0.0;
+		rim = (t12w + 0.0) + tf1;
+	} else if (angle) {
 		a1 = (w1 - st->prev_rate) * f->inv_dt;
 		rim = s->j[0] * a1 + t12w + tf1;
 	} else {
@@ -250,18 +264,26 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 		th1 += w1 * dt;
 	th2 += w2 * dt;
 	th3 += w3 * dt;
-	double dr, de;
+	double dr = st->dr, de = st->de;
 	if (kingpin) {
 		dr = ws.rate_rad_s + ws.delta_acc * dt;
 		de = ws.delta_rad + dr * dt;
-	} else {
-		de = tau * th3 * f->inv_arm;
-		dr = tau * w3 * f->inv_arm;
+	} else if (!lazy) {
+		de = EPS_WHEEL(tau, th3, f);
+		dr = EPS_WHEEL(tau, w3, f);
 	}
 	/* the whole new state is finite when these six are: each rate enters its angle as
 	 * th += w dt with dt > 0 (in the angle drive w1 is the checked input), and a
-	 * non-finite teps leaves t3, so w3 and th3, non-finite */
-	if (CORE_NEVER(!steer_all_finite6(th1, th2, th3, de, dr, rim)))
+	 * non-finite teps leaves t3, so w3 and th3, non-finite; lazy: de and dr are finite
+	 * with th3 (eps_lazy_ok), and in the angle drive so is th1 */
+	int finite;
+	if (lazy && angle)
+		finite = steer_all_finite3(th2, th3, rim);
+	else if (lazy)
+		finite = steer_all_finite4(th1, th2, th3, rim);
+	else
+		finite = steer_all_finite6(th1, th2, th3, de, dr, rim);
+	if (CORE_NEVER(!finite))
 		return CORE_ENUM;
 	st->th1 = th1;
 	st->th2 = th2;
@@ -297,7 +319,7 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const int rc = eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
 	                        in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
 	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN, s->fast.on,
-	                        s->cardan_amp != 0.0, s->fast.lanes.libm);
+	                        s->cardan_amp != 0.0, s->fast.lanes.libm, 0, 0, 0);
 	if (rc != CORE_OK)
 		return rc;
 	eps_store(s, &st);
@@ -311,9 +333,13 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
  * that went non-finite only then. */
 STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input *in, eps_state *st,
                                      eps_result *r, int k, const int angle, const int kingpin,
-                                     const unsigned on, const int cardan, const int libm)
+                                     const unsigned on, const int cardan, const int libm,
+                                     const int bristles, const int rest, const int lazy)
 {
 	double angle_k = 0.0, f_rack = 0.0;
+	/* s's constants are read where they are used, as operands from memory: hoisted
+	 * out of the loop of sub-steps they would be copied to the stack at every call */
+	STEER_OPAQUE(s);
 	if (angle)
 		angle_k = steer_substep_angle(in, k);
 	if (!kingpin) {
@@ -321,7 +347,7 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 		f_rack = in->rack_force_n + steer_rack_stop_force(in, tau * st->th3, tau * st->w3);
 	}
 	int rc = eps_core(s, st, angle_k, in->sw_rate_rad_s, in->driver_torque_nm, f_rack, r, angle,
-	                  kingpin, on, cardan, libm);
+	                  kingpin, on, cardan, libm, bristles, rest, lazy);
 	if (CORE_NEVER(rc != CORE_OK) && (!isfinite(angle_k) || !isfinite(f_rack)))
 		rc = CORE_EINVAL;
 	return rc;
@@ -334,7 +360,7 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input *in,
                                     steer_output *out, int *failed, const int angle,
                                     const int kingpin, const unsigned on, const int cardan,
-                                    const int libm)
+                                    const int libm, const int bristles, const int lazy)
 {
 	/* a copy the compiler knows nothing else writes (the tables' caches in s are written
 	 * every sub-step): its fields, and (a1 - a0), are read once */
@@ -342,14 +368,28 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
 	in = &in_copy;
 	const int n = in->n;
 	eps_state st;
-	eps_result r, r_unread;
+	eps_result r, r_first, r_unread;
 	eps_load(s, &st);
-	int rc = CORE_OK, k;
-	for (k = 1; k < n && rc == CORE_OK; k++)
-		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin, on, cardan, libm);
-	if (rc == CORE_OK)
-		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin, on, cardan, libm);
+	/* the first sub-step, the ones between (their results unread) and the last; after the
+	 * first the angle drive's rate is the previous sub-step's (eps_core's rest) */
+	int rc = eps_substep_k(s, in, &st, &r_first, 1, angle, kingpin, on, cardan, libm, bristles,
+	                       0, lazy);
+	int k;
+	for (k = 2; k < n && rc == CORE_OK; k++)
+		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin, on, cardan, libm,
+		                   bristles, angle, lazy);
+	if (n == 1)
+		r = r_first;
+	else if (rc == CORE_OK)
+		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin, on, cardan, libm, bristles,
+		                   angle, lazy);
 	k--; /* the last sub-step run */
+	/* lazy: the road wheel of the last good sub-step, as eps_core forms it */
+	if (lazy && (rc == CORE_OK || k > 1)) {
+		const double tau = s->def.rack.gain_m_rad;
+		st.de = EPS_WHEEL(tau, st.th3, &s->fast);
+		st.dr = EPS_WHEEL(tau, st.w3, &s->fast);
+	}
 	eps_store(s, &st);
 	if (CORE_NEVER(rc != CORE_OK)) {
 		s->steps += k - 1;
@@ -370,6 +410,19 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
 #define EPS_CLONES
 #endif
 
+/* eps_core's `lazy` holds: the road wheel's angle and rate tau x / arm are finite whenever
+ * x is (tau <= 1 and tau / arm <= 1/2: |tau x| <= |x| <= DBL_MAX, and |tau x| / arm is at
+ * most half of it, rounding included), and in the angle drive every sub-step's angle is
+ * finite (|a0|, |a1| <= 1e300 and n <= 1000: a0 + (a1 - a0) k / n stays below 1e304) */
+static inline int eps_lazy_ok(const steer_system *s, const steer_substeps_input *in, int angle)
+{
+	const double tau = s->def.rack.gain_m_rad;
+	if (!(tau <= 1.0 && tau * s->fast.inv_arm <= 0.5))
+		return 0;
+	return !angle || (fabs(in->sw_angle0_rad) <= 1e300 && fabs(in->sw_angle1_rad) <= 1e300 &&
+	                  in->n <= 1000);
+}
+
 EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *in,
                                   steer_output *out, int *failed)
 {
@@ -377,16 +430,23 @@ EPS_CLONES int steer_eps_substeps(steer_system *s, const steer_substeps_input *i
 	const unsigned on = s->fast.on;
 	const int cardan = s->cardan_amp != 0.0, libm = s->fast.lanes.libm;
 	if (s->fast.feedback == STEER_FEEDBACK_KINGPIN)
-		return angle ? eps_substeps(s, in, out, failed, 1, 1, on, cardan, libm)
-		             : eps_substeps(s, in, out, failed, 0, 1, on, cardan, libm);
+		return angle ? eps_substeps(s, in, out, failed, 1, 1, on, cardan, libm, 0, 0)
+		             : eps_substeps(s, in, out, failed, 0, 1, on, cardan, libm, 0, 0);
 	/* rack-force feedback with every term, or every term but the EPS functions, no Cardan
-	 * joints: the terms as constants, the same operations */
-	if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_FULL && !cardan && !libm)
-		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_FULL, 0, 0)
-		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_FULL, 0, 0);
-	if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_MANUAL && !cardan && !libm)
-		return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_MANUAL, 0, 0)
-		             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_MANUAL, 0, 0);
-	return angle ? eps_substeps(s, in, out, failed, 1, 0, on, cardan, libm)
-	             : eps_substeps(s, in, out, failed, 0, 0, on, cardan, libm);
+	 * joints, LuGre lanes without libm and with bristles (steer_lanes.h), eps_lazy_ok: the
+	 * terms as constants, the same operations */
+	if (!cardan && !libm && s->fast.lanes.bristles && eps_lazy_ok(s, in, angle)) {
+		if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_FULL)
+			return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_FULL, 0,
+			                            0, 1, 1)
+			             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_FULL, 0,
+			                            0, 1, 1);
+		if ((on & STEER_EPS_ON_SUBSTEP) == STEER_EPS_ON_MANUAL)
+			return angle ? eps_substeps(s, in, out, failed, 1, 0, STEER_EPS_ON_MANUAL,
+			                            0, 0, 1, 1)
+			             : eps_substeps(s, in, out, failed, 0, 0, STEER_EPS_ON_MANUAL,
+			                            0, 0, 1, 1);
+	}
+	return angle ? eps_substeps(s, in, out, failed, 1, 0, on, cardan, libm, 0, 0)
+	             : eps_substeps(s, in, out, failed, 0, 0, on, cardan, libm, 0, 0);
 }

@@ -68,29 +68,60 @@ STEER_LANES_INLINE steer_v4 steer_v4_abs(steer_v4 x)
 	return (steer_v4)((steer_m4)x & 0x7fffffffffffffffLL);
 }
 
+/* steer_exp_neg's constants, one vector each (shift, 1/ln 2, ln 2 in two parts, 1/13! ... 1):
+ * steer_exp_neg4 reads them through a pointer the compiler cannot follow (STEER_OPAQUE), so
+ * each is an operand from memory instead of a broadcast into a register before its use (a
+ * dozen instructions less an evaluation; the same values and operations, the same bits) */
+// clang-format off
+#define STEER_V4_C(c) {c, c, c, c}
+// clang-format on
+static const steer_v4 steer_exp4_c[17] __attribute__((aligned(32), unused)) = {
+        STEER_V4_C(0x1.8p52),
+        STEER_V4_C(0x1.71547652b82fep0),
+        STEER_V4_C(0x1.62e42fee00000p-1),
+        STEER_V4_C(0x1.a39ef35793c76p-33),
+        STEER_V4_C(1.0 / 6227020800.0), /* 1/13! */
+        STEER_V4_C(1.0 / 479001600.0),  /* 1/12! */
+        STEER_V4_C(1.0 / 39916800.0),   /* 1/11! */
+        STEER_V4_C(1.0 / 3628800.0),    /* 1/10! */
+        STEER_V4_C(1.0 / 362880.0),     /* 1/9! */
+        STEER_V4_C(1.0 / 40320.0),      /* 1/8! */
+        STEER_V4_C(1.0 / 5040.0),       /* 1/7! */
+        STEER_V4_C(1.0 / 720.0),        /* 1/6! */
+        STEER_V4_C(1.0 / 120.0),        /* 1/5! */
+        STEER_V4_C(1.0 / 24.0),         /* 1/4! */
+        STEER_V4_C(1.0 / 6.0),          /* 1/3! */
+        STEER_V4_C(0.5),                /* 1/2! */
+        STEER_V4_C(1.0),
+#undef STEER_V4_C
+};
+
+/* p, with the compiler knowing nothing of where it points: loads through it stay loads */
+#define STEER_OPAQUE(p) __asm__("" : "+r"(p))
+
 /* steer_exp_neg per lane, for -700 <= t <= 0; other lanes get some value (the caller
  * selects them away or replaces them) */
 STEER_LANES_INLINE steer_v4 steer_exp_neg4(steer_v4 t)
 {
-	const double shift = 0x1.8p52, inv_ln2 = 0x1.71547652b82fep0;
-	const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
-	const steer_v4 u = t * inv_ln2 + shift;
-	const steer_v4 kd = u - shift; /* the nearest integer */
-	const steer_v4 r = (t - kd * ln2_hi) - kd * ln2_lo;
-	steer_v4 p = steer_v4_splat(1.0 / 6227020800.0); /* 1/13! */
-	p = p * r + 1.0 / 479001600.0;                   /* 1/12! */
-	p = p * r + 1.0 / 39916800.0;                    /* 1/11! */
-	p = p * r + 1.0 / 3628800.0;                     /* 1/10! */
-	p = p * r + 1.0 / 362880.0;                      /* 1/9! */
-	p = p * r + 1.0 / 40320.0;                       /* 1/8! */
-	p = p * r + 1.0 / 5040.0;                        /* 1/7! */
-	p = p * r + 1.0 / 720.0;                         /* 1/6! */
-	p = p * r + 1.0 / 120.0;                         /* 1/5! */
-	p = p * r + 1.0 / 24.0;                          /* 1/4! */
-	p = p * r + 1.0 / 6.0;                           /* 1/3! */
-	p = p * r + 0.5;                                 /* 1/2! */
-	p = p * r + 1.0;
-	p = p * r + 1.0;
+	const steer_v4 *c = steer_exp4_c;
+	STEER_OPAQUE(c);
+	const steer_v4 u = t * c[1] + c[0];             /* t / ln 2 + 1.5 2^52 */
+	const steer_v4 kd = u - c[0];                   /* the nearest integer */
+	const steer_v4 r = (t - kd * c[2]) - kd * c[3]; /* t - kd ln 2 */
+	steer_v4 p = c[4];                              /* 1/13! */
+	p = p * r + c[5];                               /* 1/12! */
+	p = p * r + c[6];
+	p = p * r + c[7];
+	p = p * r + c[8];
+	p = p * r + c[9];
+	p = p * r + c[10];
+	p = p * r + c[11];
+	p = p * r + c[12];
+	p = p * r + c[13];
+	p = p * r + c[14];
+	p = p * r + c[15]; /* 1/2! */
+	p = p * r + c[16]; /* 1/1! */
+	p = p * r + c[16]; /* 1/0! */
 	/* k from u's bits: u = 1.5 2^52 + k, one binade, a unit in the last place 1 */
 	const unsigned long long shift_bits = 0x4338000000000000ULL;
 	const steer_u4 k = (steer_u4)u - shift_bits;
@@ -110,15 +141,28 @@ STEER_LANES_INLINE int steer_m4_any(steer_m4 m)
 #endif
 }
 
+/* every lane of m set: the sign bits of the two halves' AND */
+STEER_LANES_INLINE int steer_m4_all(steer_m4 m)
+{
+#if defined(__SSE2__)
+	const steer_m2 lo = {m[0], m[1]}, hi = {m[2], m[3]};
+	return _mm_movemask_pd((__m128d)(lo & hi)) == 3;
+#else
+	return (m[0] & m[1] & m[2] & m[3]) != 0;
+#endif
+}
+
 enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
 
 /* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
  * forces (+0 where off) and the bristles after the step in *z. libm is l->libm, or a
  * constant 0 where the caller is specialised for l->libm == 0; all_on a constant 1 where it
- * is specialised for every lane in use (l->on all -1), else 0. */
+ * is specialised for every lane in use (l->on all -1), else 0; bristles a constant 1 where
+ * it is specialised for l->bristles (every lane in use has g > 0 at a finite load and
+ * velocity: the g <= 0 branch drops out), else 0. */
 STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
                                                 double load, double dt_s, const int libm,
-                                                const int all_on)
+                                                const int all_on, const int bristles)
 {
 	const steer_v4 z0 = *z;
 	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
@@ -132,9 +176,8 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	                           : (steer_m4)steer_v4_load((const double *)l->on);
 	/* e^t only when a lane in use takes it: beyond x2_fc a lane's g is Fc, and a lane not in
 	 * use is selected away at the end */
-	const steer_m4 need = ~beyond & on;
 	steer_v4 e = steer_v4_splat(0.0);
-	if (steer_m4_any(need))
+	if (all_on ? !steer_m4_all(beyond) : steer_m4_any(~beyond & on)) /* the same test */
 		e = steer_exp_neg4(t);
 	if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
 		const steer_m4 far = ~beyond & ~(t >= -700.0);
@@ -150,9 +193,11 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	const steer_v4 sigma2v = steer_v4_load(l->sigma2) * v;
 	steer_v4 f = steer_v4_load(l->sigma0) * zn + steer_v4_load(l->s1_dt) * (zn - z0) +
 	             sigma2v; /* seed 001 eq. 1 */
-	const steer_m4 bristles = g > 0.0;
-	zn = steer_v4_sel(bristles, zn, steer_v4_splat(0.0));
-	f = steer_v4_sel(bristles, f, sigma2v);
+	if (!bristles) {
+		const steer_m4 has = g > 0.0;
+		zn = steer_v4_sel(has, zn, steer_v4_splat(0.0));
+		f = steer_v4_sel(has, f, sigma2v);
+	}
 	if (all_on) {
 		*z = zn;
 		return f;
@@ -164,7 +209,7 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
                                               double load, double dt_s)
 {
-	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm, 0);
+	return steer_lugre_fast4_k(l, z, v, load, dt_s, l->libm, 0, 0);
 }
 
 /* the lanes' constants from the elements (after steer_lugre_fast_derive) and their terms */
@@ -172,6 +217,7 @@ static inline void steer_lanes_derive(steer_lugre4 *p, const steer_lugre *const 
                                       const int on[4])
 {
 	p->libm = 0;
+	p->bristles = 1;
 	for (int i = 0; i < 4; i++) {
 		const steer_lugre *l = el[i];
 		p->vs_inv[i] = l->vs_inv;
@@ -188,6 +234,14 @@ static inline void steer_lanes_derive(steer_lugre4 *p, const steer_lugre *const 
 		/* x2_fc holds no exp() call beyond -700 (lugre.c: 746 at most) */
 		if (on[i] && !(l->x2_fc <= 700.0))
 			p->libm = 1;
+		/* g > 0 for a finite load and velocity: g lies between Fc + add and Fs + add
+		 * (e in [0, 1], add = load_coeff |load| >= 0, rounding is monotone), so it is
+		 * at least Fc > 0 when Fs >= Fc. At a NaN load or velocity the lane is NaN
+		 * either way (with the branch its z and F would be 0 and sigma2 v, but the
+		 * same NaN reaches the rack's row directly, or the velocity is a state the
+		 * sub-step checks), so the step fails in both forms. */
+		if (on[i] && !(l->fc > 0.0 && l->fs >= l->fc && p->load_coeff[i] >= 0.0))
+			p->bristles = 0;
 	}
 }
 

@@ -385,7 +385,17 @@ static inline int steer_all_finite10(double a, double b, double c, double d, dou
 	return s == 0.0;
 }
 
-/* the same for six */
+/* the same for three, four and six */
+static inline int steer_all_finite3(double a, double b, double c)
+{
+	return ((a - a) + (b - b)) + (c - c) == 0.0;
+}
+
+static inline int steer_all_finite4(double a, double b, double c, double d)
+{
+	return ((a - a) + (b - b)) + ((c - c) + (d - d)) == 0.0;
+}
+
 static inline int steer_all_finite6(double a, double b, double c, double d, double e, double f)
 {
 	const double s = ((a - a) + (b - b)) + ((c - c) + (d - d)) + ((e - e) + (f - f));

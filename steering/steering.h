@@ -277,6 +277,7 @@ typedef struct steer_lugre4 {
 	double s0_inv[4], s0_dt[4], sigma0[4], s1_dt[4], sigma2[4];
 	long long on[4]; /* -1: the lane's term is evaluated (fast.on) */
 	int libm;        /* a lane in use may need exp() beyond -700 (steer_lanes.h) */
+	int bristles;    /* every lane in use has Fc > 0, Fs >= Fc: g > 0 (steer_lanes.h) */
 } steer_lugre4;
 
 /* What the sub-step needs, formed once: from the def and the terms at init

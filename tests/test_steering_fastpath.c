@@ -676,7 +676,7 @@ static int lugre_lanes_match_scalar(void)
 {
 	const double dt = 1e-4;
 	const size_t nfr = sizeof fr / sizeof fr[0];
-	long long checked = 0, libm_lanes = 0;
+	long long checked = 0, libm_lanes = 0, bristle_lanes = 0;
 	for (int trial = 0; trial < 4000; trial++) {
 		steer_lugre el[4];
 		const steer_lugre *elp[4];
@@ -692,6 +692,10 @@ static int lugre_lanes_match_scalar(void)
 		steer_lugre4 lanes;
 		steer_lanes_derive(&lanes, elp, on);
 		libm_lanes += lanes.libm;
+		/* the form without the g <= 0 branch (eps.c's copies with the terms as
+		 * constants take it when lanes.bristles) gives the same bits */
+		const int bristles = lanes.bristles && !lanes.libm;
+		bristle_lanes += bristles;
 		for (int k = 0; k < 25; k++) {
 			double v[4], z0[4];
 			for (int i = 0; i < 4; i++) {
@@ -707,6 +711,14 @@ static int lugre_lanes_match_scalar(void)
 			steer_v4 z = {z0[0], z0[1], z0[2], z0[3]};
 			const steer_v4 f = steer_lugre_fast4(
 			        &lanes, &z, (steer_v4){v[0], v[1], v[2], v[3]}, load, dt);
+			steer_v4 zb = {z0[0], z0[1], z0[2], z0[3]};
+			const steer_v4 fb =
+			        bristles ? steer_lugre_fast4_k(&lanes, &zb,
+			                                       (steer_v4){v[0], v[1], v[2], v[3]},
+			                                       load, dt, 0, 0, 1)
+			                 : f;
+			if (!bristles)
+				zb = z;
 			for (int i = 0; i < 4; i++) {
 				double rf = 0.0, rz = z0[i];
 				if (on[i]) {
@@ -718,7 +730,8 @@ static int lugre_lanes_match_scalar(void)
 					rf = o.f;
 					rz = o.z;
 				}
-				if (!same_bits(f[i], rf) || !same_bits(z[i], rz)) {
+				if (!same_bits(f[i], rf) || !same_bits(z[i], rz) ||
+				    !same_bits(fb[i], rf) || !same_bits(zb[i], rz)) {
 					printf("trial %d step %d lane %d v %.17g: F %.17g vs "
 					       "%.17g, z "
 					       "%.17g vs %.17g\n",
@@ -730,6 +743,7 @@ static int lugre_lanes_match_scalar(void)
 		}
 	}
 	ENSURE(libm_lanes > 0); /* the Fc = 0 elements took the exp() fallback */
+	ENSURE(bristle_lanes > 0);
 	/* NaN in, NaN out */
 	steer_lugre el[4];
 	const steer_lugre *elp[4] = {&el[0], &el[1], &el[2], &el[3]};
@@ -853,7 +867,8 @@ static int substeps_match_substep(void)
 	defs[0].column.cardan.ratio_amplitude = 0.03;
 	defs[3].column.friction.coulomb_nm = 0.0; /* a lane with exp() beyond -700 */
 	/* defs[4]: the default EPS, every term: with rack-force feedback steer_substeps takes
-	 * its form with the terms as constants (eps.c, STEER_EPS_ON_FULL) */
+	 * its form with the terms as constants (eps.c, STEER_EPS_ON_FULL; with the bristles
+	 * always there, and the road wheel's angle and rate formed once: eps_lazy_ok) */
 	static steer_system a, b;
 	int stopped = 0, failures = 0, late = 0;
 	for (int k = 0; k < 6; k++)
@@ -865,7 +880,10 @@ static int substeps_match_substep(void)
 					ENSURE((a.fast.on & STEER_EPS_ON_SUBSTEP) ==
 					               (k == 4 ? STEER_EPS_ON_FULL
 					                       : STEER_EPS_ON_MANUAL) &&
-					       a.cardan_amp == 0.0 && !a.fast.lanes.libm);
+					       a.cardan_amp == 0.0 && !a.fast.lanes.libm &&
+					       a.fast.lanes.bristles &&
+					       a.def.rack.gain_m_rad <= 1.0 &&
+					       a.def.rack.gain_m_rad * a.fast.inv_arm <= 0.5);
 				const int n = k == 1 ? 7 : 10;
 				steer_input in;
 				memset(&in, 0, sizeof in);
