@@ -166,7 +166,8 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
                                 double sw_rate_rad_s, double driver_torque_nm, double rack_force_n,
                                 eps_result *r, const int angle, const int kingpin,
                                 const unsigned on, const int cardan, const int libm,
-                                const int bristles, const int rest, const int lazy)
+                                const int bristles, const int rest, const int lazy,
+                                const steer_lugre4_load *ld)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
@@ -225,9 +226,14 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	/* friction at each DOF, eqs. 1-2, and the friction compensation's model (§2.6), in
 	 * the lanes of one vector (steer_lanes.h) */
 	steer_v4 z = st->z;
+	steer_lugre4_load ld_k;
+	if (kingpin || !ld) {
+		steer_lugre4_at_load(&f->lanes, f_rack, &ld_k);
+		ld = &ld_k;
+	}
 	const steer_v4 fr =
-	        steer_lugre_fast4_k(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, f_rack, dt, libm,
-	                            (on & STEER_EPS_ON_FULL) == STEER_EPS_ON_FULL, bristles);
+	        steer_lugre_fast4_ld(&f->lanes, &z, (steer_v4){w1, w2, yd, rate_s}, ld, dt, libm,
+	                             (on & STEER_EPS_ON_FULL) == STEER_EPS_ON_FULL, bristles);
 	const double tf1 = fr[STEER_LANE_COL], tf2 = fr[STEER_LANE_TB];
 	const double tf3 = tau * fr[STEER_LANE_RACK];
 
@@ -319,7 +325,7 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	const int rc = eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
 	                        in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
 	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN, s->fast.on,
-	                        s->cardan_amp != 0.0, s->fast.lanes.libm, 0, 0, 0);
+	                        s->cardan_amp != 0.0, s->fast.lanes.libm, 0, 0, 0, NULL);
 	if (rc != CORE_OK)
 		return rc;
 	eps_store(s, &st);
@@ -334,7 +340,8 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input *in, eps_state *st,
                                      eps_result *r, int k, const int angle, const int kingpin,
                                      const unsigned on, const int cardan, const int libm,
-                                     const int bristles, const int rest, const int lazy)
+                                     const int bristles, const int rest, const int lazy,
+                                     const steer_lugre4_load *held, double held_f)
 {
 	double angle_k = 0.0, f_rack = 0.0;
 	/* s's constants are read where they are used, as operands from memory: hoisted
@@ -342,12 +349,25 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 	STEER_OPAQUE(s);
 	if (angle)
 		angle_k = steer_substep_angle(in, k);
+	steer_lugre4_load ld;
+	const steer_lugre4_load *ldp = NULL;
 	if (!kingpin) {
 		const double tau = s->def.rack.gain_m_rad;
-		f_rack = in->rack_force_n + steer_rack_stop_force(in, tau * st->th3, tau * st->w3);
+		const double x = tau * st->th3, xm = in->stop_travel_m;
+		if (held && !(x > xm) && !(x < -xm)) {
+			/* off the stops: the rack force and the lanes' terms at it, held */
+			f_rack = held_f;
+			ldp = held;
+		} else {
+			f_rack = in->rack_force_n + steer_rack_stop_force(in, x, tau * st->w3);
+			if (held) {
+				steer_lugre4_at_load(&s->fast.lanes, f_rack, &ld);
+				ldp = &ld;
+			}
+		}
 	}
 	int rc = eps_core(s, st, angle_k, in->sw_rate_rad_s, in->driver_torque_nm, f_rack, r, angle,
-	                  kingpin, on, cardan, libm, bristles, rest, lazy);
+	                  kingpin, on, cardan, libm, bristles, rest, lazy, ldp);
 	if (CORE_NEVER(rc != CORE_OK) && (!isfinite(angle_k) || !isfinite(f_rack)))
 		rc = CORE_EINVAL;
 	return rc;
@@ -372,17 +392,26 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
 	eps_load(s, &st);
 	/* the first sub-step, the ones between (their results unread) and the last; after the
 	 * first the angle drive's rate is the previous sub-step's (eps_core's rest) */
+	/* lazy: the rack force off the stops, in->rack_force_n + 0.0 as eps_substep_k forms it,
+	 * and the lanes' terms at it, once */
+	steer_lugre4_load held_ld;
+	const steer_lugre4_load *held = NULL;
+	const double held_f = in->rack_force_n + 0.0;
+	if (lazy) {
+		steer_lugre4_at_load(&s->fast.lanes, held_f, &held_ld);
+		held = &held_ld;
+	}
 	int rc = eps_substep_k(s, in, &st, &r_first, 1, angle, kingpin, on, cardan, libm, bristles,
-	                       0, lazy);
+	                       0, lazy, held, held_f);
 	int k;
 	for (k = 2; k < n && rc == CORE_OK; k++)
 		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin, on, cardan, libm,
-		                   bristles, angle, lazy);
+		                   bristles, angle, lazy, held, held_f);
 	if (n == 1)
 		r = r_first;
 	else if (rc == CORE_OK)
 		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin, on, cardan, libm, bristles,
-		                   angle, lazy);
+		                   angle, lazy, held, held_f);
 	k--; /* the last sub-step run */
 	/* lazy: the road wheel of the last good sub-step, as eps_core forms it */
 	if (lazy && (rc == CORE_OK || k > 1)) {

@@ -154,21 +154,36 @@ STEER_LANES_INLINE int steer_m4_all(steer_m4 m)
 
 enum { STEER_LANE_COL, STEER_LANE_TB, STEER_LANE_RACK, STEER_LANE_COMP };
 
-/* One step of the four elements: bristles z0, velocities v, the rack lane's load; the
- * forces (+0 where off) and the bristles after the step in *z. libm is l->libm, or a
+/* Each lane's Fc and Fs - Fc at the rack lane's load (the load dependence: load_coeff is 0
+ * outside the rack's lane, see top) */
+typedef struct steer_lugre4_load {
+	steer_v4 fc, dfs;
+} steer_lugre4_load;
+
+STEER_LANES_INLINE void steer_lugre4_at_load(const steer_lugre4 *l, double load,
+                                             steer_lugre4_load *o)
+{
+	const steer_v4 add = steer_v4_load(l->load_coeff) * fabs(load);
+	const steer_v4 fc = steer_v4_load(l->fc) + add, fs = steer_v4_load(l->fs) + add;
+	o->fc = fc;
+	o->dfs = fs - fc;
+}
+
+/* One step of the four elements: bristles z0, velocities v, Fc and Fs - Fc at the rack
+ * lane's load (steer_lugre4_at_load); the forces (+0 where off) and the bristles after the
+ * step in *z. libm is l->libm, or a
  * constant 0 where the caller is specialised for l->libm == 0; all_on a constant 1 where it
  * is specialised for every lane in use (l->on all -1), else 0; bristles a constant 1 where
  * it is specialised for l->bristles (every lane in use has g > 0 at a finite load and
  * velocity: the g <= 0 branch drops out), else 0. */
-STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
-                                                double load, double dt_s, const int libm,
-                                                const int all_on, const int bristles)
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4_ld(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                                 const steer_lugre4_load *ld, double dt_s,
+                                                 const int libm, const int all_on,
+                                                 const int bristles)
 {
 	const steer_v4 z0 = *z;
 	const steer_v4 vs_inv = steer_v4_load(l->vs_inv), x2_fc = steer_v4_load(l->x2_fc);
-	/* the load dependence: load_coeff is 0 outside the rack's lane (see top) */
-	const steer_v4 add = steer_v4_load(l->load_coeff) * fabs(load);
-	const steer_v4 fc = steer_v4_load(l->fc) + add, fs = steer_v4_load(l->fs) + add;
+	const steer_v4 fc = ld->fc;
 	const steer_v4 x = v * vs_inv, x2 = x * x;
 	const steer_v4 t = -x2;
 	const steer_m4 beyond = x2 > x2_fc;
@@ -185,8 +200,8 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 			if (far[i])
 				e[i] = steer_exp_neg(t[i]);
 	}
-	const steer_v4 g = steer_v4_sel(beyond, fc, fc + (fs - fc) * e); /* seed 001 eq. 1 */
-	const steer_v4 zmax = g * steer_v4_load(l->s0_inv);              /* seed 001 eq. 2 */
+	const steer_v4 g = steer_v4_sel(beyond, fc, fc + ld->dfs * e); /* seed 001 eq. 1 */
+	const steer_v4 zmax = g * steer_v4_load(l->s0_inv);            /* seed 001 eq. 2 */
 	steer_v4 zn = (z0 + v * dt_s) * g / (g + steer_v4_load(l->s0_dt) * steer_v4_abs(v));
 	zn = steer_v4_sel(zn > zmax, zmax, zn);
 	zn = steer_v4_sel(zn < -zmax, -zmax, zn);
@@ -204,6 +219,16 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 
 	}
 	*z = steer_v4_sel(on, zn, z0);
 	return steer_v4_sel(on, f, steer_v4_splat(0.0));
+}
+
+/* The same at the load itself */
+STEER_LANES_INLINE steer_v4 steer_lugre_fast4_k(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
+                                                double load, double dt_s, const int libm,
+                                                const int all_on, const int bristles)
+{
+	steer_lugre4_load ld;
+	steer_lugre4_at_load(l, load, &ld);
+	return steer_lugre_fast4_ld(l, z, v, &ld, dt_s, libm, all_on, bristles);
 }
 
 STEER_LANES_INLINE steer_v4 steer_lugre_fast4(const steer_lugre4 *l, steer_v4 *z, steer_v4 v,
