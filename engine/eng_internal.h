@@ -106,6 +106,63 @@ void eng_quat_mul(double r[4], const double a[4], const double b[4]);
 /* I_world = R I_body R^T */
 void eng_inertia_world_(const double R[3][3], const double Ib[3][3], double Iw[3][3]);
 
+/* The same three, inline, for the massless step's own bodies (the functions
+ * above are these; the same operations in the same order). */
+static inline __attribute__((always_inline)) void eng_quat_to_rot_inl(const double q[4],
+                                                                      double R[3][3])
+{
+	const double w = q[0], x = q[1], y = q[2], z = q[3];
+	R[0][0] = 1 - 2 * (y * y + z * z);
+	R[0][1] = 2 * (x * y - w * z);
+	R[0][2] = 2 * (x * z + w * y);
+	R[1][0] = 2 * (x * y + w * z);
+	R[1][1] = 1 - 2 * (x * x + z * z);
+	R[1][2] = 2 * (y * z - w * x);
+	R[2][0] = 2 * (x * z - w * y);
+	R[2][1] = 2 * (y * z + w * x);
+	R[2][2] = 1 - 2 * (x * x + y * y);
+}
+
+static inline __attribute__((always_inline)) void eng_quat_mul_inl(double r[4], const double a[4],
+                                                                   const double b[4])
+{
+	double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+	double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+	double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+	double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+	r[0] = w;
+	r[1] = x;
+	r[2] = y;
+	r[3] = z;
+}
+
+static inline __attribute__((always_inline)) void eng_quat_rotate_inl(double q[4],
+                                                                      const double dth[3])
+{
+	double p[4] = {0.0, 0.5 * dth[0], 0.5 * dth[1], 0.5 * dth[2]}, d[4];
+	eng_quat_mul_inl(d, p, q);
+	double n = 0.0;
+	for (int i = 0; i < 4; i++) {
+		q[i] += d[i];
+		n += q[i] * q[i];
+	}
+	n = 1.0 / sqrt(n);
+	for (int i = 0; i < 4; i++)
+		q[i] *= n;
+}
+
+static inline __attribute__((always_inline)) void
+eng_inertia_world_inl(const double R[3][3], const double Ib[3][3], double Iw[3][3])
+{
+	double T[3][3];
+	for (int i = 0; i < 3; i++)
+		for (int k = 0; k < 3; k++)
+			T[i][k] = R[i][0] * Ib[0][k] + R[i][1] * Ib[1][k] + R[i][2] * Ib[2][k];
+	for (int i = 0; i < 3; i++)
+		for (int k = 0; k < 3; k++)
+			Iw[i][k] = T[i][0] * R[k][0] + T[i][1] * R[k][1] + T[i][2] * R[k][2];
+}
+
 /* ---- the common description ------------------------------------------ */
 
 typedef struct eng_body {

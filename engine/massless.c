@@ -710,7 +710,7 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 	if (s->star.on) {
 		for (int n = 0; n < s->nother; n++) {
 			const int b = s->other[n];
-			eng_inertia_world(w->body[b].R, w->body[b].Ib, s->Iw[b]);
+			eng_inertia_world_inl(M3C(w->body[b].R), M3C(w->body[b].Ib), s->Iw[b]);
 		}
 		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
 	}
@@ -1000,8 +1000,8 @@ static void integrate_bodies(eng_world *w, const double *x)
 		v3_axpy(bd->w, h, a + 3);
 		v3_axpy(bd->x, h, bd->v);
 		v3_scale(dth, bd->w, h);
-		eng_quat_rotate(bd->q, dth);
-		eng_quat_to_rot(bd->q, bd->R);
+		eng_quat_rotate_inl(bd->q, dth);
+		eng_quat_to_rot_inl(bd->q, bd->R);
 	}
 }
 
@@ -1015,8 +1015,8 @@ static void project_bodies(eng_world *w, const double *x)
 		const int b = s->other[n];
 		const double *dq = x + s->node[s->body_node[b]].vec_off;
 		v3_add(bd->x, bd->x, dq);
-		eng_quat_rotate(bd->q, dq + 3);
-		eng_quat_to_rot(bd->q, bd->R);
+		eng_quat_rotate_inl(bd->q, dq + 3);
+		eng_quat_to_rot_inl(bd->q, bd->R);
 		/* the correction is part of the step (SHAKE): velocities follow */
 		v3_axpy(bd->v, ih, dq);
 		v3_axpy(bd->w, ih, dq + 3);

@@ -95,6 +95,12 @@ static const mls_m4 below[6][2] = {
         {{0, 0, 0, 0}, {0, -1, -1, -1}},     {{0, 0, 0, 0}, {0, 0, -1, -1}},
 };
 
+/* index of (i, j), i >= j, in the hub's 6 x 6 lower triangle by columns */
+static inline __attribute__((always_inline)) int scol(int i, int j)
+{
+	return j * 6 - j * (j - 1) / 2 + i - j;
+}
+
 /* index of (a, b) in the symmetric 3 x 3 (xx xy xz yy yz zz) */
 static inline int s3(int a, int b)
 {
@@ -125,6 +131,8 @@ static inline __attribute__((always_inline)) void cross3v(V r[3], const V a[3], 
 
 /* x, q, v, w and R of an eng_body are 22 doubles in a row */
 #define LEAF_STATE 22
+_Static_assert(offsetof(eng_rotor, aw) == offsetof(eng_rotor, cw) + 3 * sizeof(double),
+               "eng_rotor: cw aw contiguous");
 _Static_assert(offsetof(eng_body, q) == offsetof(eng_body, x) + 3 * sizeof(double) &&
                        offsetof(eng_body, v) == offsetof(eng_body, x) + 7 * sizeof(double) &&
                        offsetof(eng_body, w) == offsetof(eng_body, x) + 10 * sizeof(double) &&
@@ -199,13 +207,12 @@ static inline __attribute__((always_inline)) void star_publish(eng_world *w, con
 		mv3(A, c->pR, c->rac);
 		for (int k = 0; k < 3; k++)
 			C[k] = c->px[k] + C[k];
-		for (int l = 0; l < MLS_LANES; l++) {
-			eng_rotor *r = &w->rotor[st->rotor_of[ch * MLS_LANES + l]];
-			for (int k = 0; k < 3; k++) {
-				r->cw[k] = C[k][l];
-				r->aw[k] = A[k][l];
-			}
-		}
+		/* cw and aw are 6 doubles in a row: two overlapping rows of four */
+		char *pr[MLS_LANES];
+		for (int l = 0; l < MLS_LANES; l++)
+			pr[l] = (char *)w->rotor[st->rotor_of[ch * MLS_LANES + l]].cw;
+		put4(pr, 0, C[0], C[1], C[2], A[0]);
+		put4(pr, 2 * d, C[2], A[0], A[1], A[2]);
 	}
 }
 
@@ -248,7 +255,7 @@ static inline __attribute__((always_inline)) void ldl_solve(const mls_star_chunk
 
 /* One chunk: (rows from w->row unless direct), M^-1, G, its factor,
  * X = G^-1 J_h, and the chunk's part of the hub's Schur complement (S,
- * lower triangle, 21 entries). ng is a constant where this is inlined. */
+ * lower triangle by columns, 21 entries, scol). ng is a constant where this is inlined. */
 static inline __attribute__((always_inline)) int
 chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const int first,
              core_err *e)
@@ -327,7 +334,10 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			if (r < 0)
 				return r;
 		}
-	/* X = G^-1 J_h, column by column */
+	/* X = G^-1 J_h column by column, and with each column k the chunk's part
+	 * of the hub's Schur complement S += J_h^T X in it, rows a >= k (the
+	 * first chunk's first row sets it: p for 0 + p, the same but for the
+	 * sign of an exact zero) */
 #pragma GCC unroll 8
 	for (int k = 0; k < 6; k++) {
 		V t[MLS_STAR_ROWS];
@@ -338,22 +348,17 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 #pragma GCC unroll 8
 		for (int r = 0; r < ng; r++)
 			c->x[r][k] = t[r];
+#pragma GCC unroll 8
+		for (int a = k; a < 6; a++) {
+			V s = c->jh[0][a] * t[0];
+			if (!first)
+				s = S[scol(a, k)] + s;
+#pragma GCC unroll 8
+			for (int r = 1; r < ng; r++)
+				s += c->jh[r][a] * t[r];
+			S[scol(a, k)] = s;
+		}
 	}
-	/* S += J_h^T X (lower triangle; the first chunk's first row sets it:
-	 * p for 0 + p, the same but for the sign of an exact zero) */
-	int n = 0;
-#pragma GCC unroll 8
-	for (int a = 0; a < 6; a++)
-#pragma GCC unroll 8
-		for (int b = 0; b <= a; b++, n++)
-#pragma GCC unroll 8
-			for (int r = 0; r < ng; r++) {
-				const V p = c->jh[r][a] * c->x[r][b];
-				if (first && r == 0)
-					S[n] = p;
-				else
-					S[n] += p;
-			}
 	return 0;
 }
 
@@ -420,63 +425,68 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
                                                              const double Iw[3][3], const int ng,
                                                              core_err *e)
 {
-	V S[24];
-	S[21] = S[22] = S[23] = splat(0.0);
+	V S[21];
 	int rc = chunk_factor(w, st, 0, S, ng, 1, e);
 	for (int ch = 1; ch < st->nch && rc == 0; ch++)
 		rc = chunk_factor(w, st, ch, S, ng, 0, e);
 	if (rc < 0)
 		return rc;
-	/* the hub: M_h + S, then L diag(kd) L^T (positive definite) */
-	double sum[24];
-	for (int n = 0; n < 24; n += 4) {
-		V s4 = hsum4(S[n], S[n + 1], S[n + 2], S[n + 3]);
-		memcpy(sum + n, &s4, sizeof s4);
-	}
+	/* the hub: K = M_h + S by columns, two vectors a column (rows 0-3,
+	 * 4-7; K0 for columns 0-3 only, the rows above the diagonal unused),
+	 * each entry m + the lanes' sum (m = 0 off the mass blocks) */
 	const eng_body *hb = &w->body[st->hub];
-	double K[6][6]; /* lower triangle */
-	int n = 0;
-	for (int a = 0; a < 6; a++)
-		for (int b = 0; b <= a; b++, n++) {
-			double m = 0.0;
-			if (a < 3 && a == b)
-				m = hb->m;
-			else if (a >= 3 && b >= 3)
-				m = Iw[a - 3][b - 3];
-			K[a][b] = m + sum[n];
+	const V z = splat(0.0);
+	V K0[4], K1[6];
+#pragma GCC unroll 6
+	for (int j = 0; j < 6; j++) {
+		V m0 = z, m1 = z;
+		if (j < 3)
+			m0[j] = hb->m;
+		if (j == 3)
+			m0[3] = Iw[0][0];
+		if (j >= 3) {
+			m1[0] = j < 5 ? Iw[1][j - 3] : 0.0;
+			m1[1] = Iw[2][j - 3];
 		}
-	/* column by column, in scalars (the loops unroll: every index is a
-	 * constant), t = K_ij - sum_q L_iq (L_jq d_q) in the order of q; the
-	 * pivot is its row j */
-	double d[6], L[6][6], v[6];
+		if (j < 4)
+			K0[j] = m0 + hsum4(j <= 0 ? S[scol(0, j)] : z, j <= 1 ? S[scol(1, j)] : z,
+			                   j <= 2 ? S[scol(2, j)] : z, S[scol(3, j)]);
+		K1[j] = m1 + hsum4(j <= 4 ? S[scol(4, j)] : z, S[scol(5, j)], z, z);
+	}
+	/* K = L diag(d) L^T column by column, the column's rows at once: with
+	 * v_q = L_jq d_q, t_i = K_ij - sum_q L_iq v_q in the order of q, the
+	 * pivot d_j = t_j and L_ij = t_i / d_j below it (the general path's
+	 * operations, entry by entry); L by columns into kc */
+	static const mls_m4 lowc[6][2] = {
+	        {{0, -1, -1, -1}, {-1, -1, 0, 0}}, {{0, 0, -1, -1}, {-1, -1, 0, 0}},
+	        {{0, 0, 0, -1}, {-1, -1, 0, 0}},   {{0, 0, 0, 0}, {-1, -1, 0, 0}},
+	        {{0, 0, 0, 0}, {0, -1, 0, 0}},     {{0, 0, 0, 0}, {0, 0, 0, 0}},
+	};
+	const double tol = w->def.singular_tol;
+	double d[6];
+	V L0[4], L1[6];
 	int ok = 1;
 #pragma GCC unroll 6
 	for (int j = 0; j < 6; j++) {
+		V T0 = j < 4 ? K0[j] : z, T1 = K1[j];
 #pragma GCC unroll 6
-		for (int q = 0; q < j; q++)
-			v[q] = L[j][q] * d[q];
-		double dj = K[j][j];
-#pragma GCC unroll 6
-		for (int q = 0; q < j; q++)
-			dj -= L[j][q] * v[q];
-		ok &= dj > w->def.singular_tol * K[j][j] && isfinite(dj);
+		for (int q = 0; q < j; q++) {
+			const double vq = (j < 4 ? L0[q][j] : L1[q][j - 4]) * d[q];
+			if (j < 4)
+				T0 -= L0[q] * vq;
+			T1 -= L1[q] * vq;
+		}
+		const double dj = j < 4 ? T0[j] : T1[j - 4];
+		const double kjj = j < 4 ? K0[j][j] : K1[j][j - 4];
+		ok &= (dj > tol * kjj) & (dj - dj == 0.0);
 		d[j] = dj;
 		const double idj = 1.0 / dj;
 		st->kid[j] = idj;
-#pragma GCC unroll 6
-		for (int i = j + 1; i < 6; i++) {
-			double t = K[i][j];
-#pragma GCC unroll 6
-			for (int q = 0; q < j; q++)
-				t -= L[i][q] * v[q];
-			L[i][j] = t * idj;
-		}
-		/* kc: column j, zeros on and above the diagonal */
-		double c8[8];
-#pragma GCC unroll 8
-		for (int i = 0; i < 8; i++)
-			c8[i] = i > j && i < 6 ? L[i][j] : 0.0;
-		memcpy(&st->kc[j][0], c8, sizeof c8);
+		if (j < 4)
+			L0[j] = vsel(lowc[j][0], T0 * idj, z);
+		L1[j] = vsel(lowc[j][1], T1 * idj, z);
+		st->kc[j][0] = j < 4 ? L0[j] : z;
+		st->kc[j][1] = L1[j];
 	}
 	if (!ok)
 		return core_errorf(e, CORE_ENUM, "massless: singular mass matrix of body '%s'",
@@ -488,16 +498,15 @@ static inline __attribute__((always_inline)) void star_solve(mls_star *st, doubl
                                                              const int ng, const int proj,
                                                              const double ihh)
 {
-	V bh[8];
-	for (int k = 0; k < 8; k++)
-		bh[k] = splat(0.0);
+	const V z = splat(0.0);
+	V bh[6] = {z, z, z, z, z, z};
 	for (int ch = 0; ch < st->nch; ch++)
 		chunk_down(st, ch, x, bh, ng, proj);
 	double *xh = x + st->hub_off, t[8];
 	/* forward by columns (each entry's subtractions in the row-by-row
 	 * order), backward row by row */
 	V T0 = (V){xh[0], xh[1], xh[2], xh[3]} + hsum4(bh[0], bh[1], bh[2], bh[3]);
-	V T1 = (V){xh[4], xh[5], 0.0, 0.0} + hsum4(bh[4], bh[5], bh[6], bh[7]);
+	V T1 = (V){xh[4], xh[5], 0.0, 0.0} + hsum4(bh[4], bh[5], z, z);
 	for (int q = 0; q < 5; q++) {
 		const double tq = q < 4 ? T0[q] : T1[q - 4];
 		if (q < 3)
