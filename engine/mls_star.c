@@ -677,8 +677,10 @@ static inline __attribute__((always_inline)) void chunk_phi(mls_star *st, int ch
                                                             const V xh[3], V *vm, const int ng)
 {
 	mls_star_chunk *c = &st->c[ch];
+	/* the hub's ends first (its frame in registers), then the leaves' */
+	V Ph[MLS_STAR_ROWS][3];
 	for (int r = 0; r < ng; r++) {
-		V rh[3], rl[3], d[3];
+		V rh[3];
 		if (st->row_slides[ch][r]) {
 			V sp = c->sp[r] - 0.0 * c->sv[r], p[3];
 			for (int k = 0; k < 3; k++)
@@ -687,9 +689,14 @@ static inline __attribute__((always_inline)) void chunk_phi(mls_star *st, int ch
 		} else {
 			mv3(rh, Rh, c->ph[r]);
 		}
+		for (int k = 0; k < 3; k++)
+			Ph[r][k] = xh[k] + rh[k];
+	}
+	for (int r = 0; r < ng; r++) {
+		V rl[3], d[3];
 		mv3(rl, c->pR, c->pl[r]);
 		for (int k = 0; k < 3; k++)
-			d[k] = (c->px[k] + rl[k]) - (xh[k] + rh[k]);
+			d[k] = (c->px[k] + rl[k]) - Ph[r][k];
 		const V L = c->len[r];
 		V ph = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - L * L) * 0.5 / L;
 		c->cr[r] = -ph;
