@@ -12,8 +12,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # Deterministic floating point: same inputs, same bits (STYLE.md).
+# -fno-math-errno: nothing reads errno after a <math.h> call, and without it
+# GCC follows every inline sqrt with a test and a libm call (for errno's sake
+# only) and cannot vectorise a lane's square roots; the results are the same
+# correctly rounded values either way.
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow
-	$<$<COMPILE_LANGUAGE:C>:-Wmissing-prototypes> -ffp-contract=off -fno-fast-math)
+	$<$<COMPILE_LANGUAGE:C>:-Wmissing-prototypes> -ffp-contract=off -fno-fast-math
+	-fno-math-errno)
 add_compile_definitions(_POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
 
 option(STEERLAB_SANITIZE "Build with ASan and UBSan" OFF)
