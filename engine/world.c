@@ -8,6 +8,11 @@
 
 #include "eng_internal.h"
 
+/* The lane vectors (rotor_forces4_lanes) stay inside this file's static
+ * functions: the ABI note about 32-byte vectors without AVX does not
+ * concern them. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 const char *eng_kind_name(eng_kind kind)
 {
 	return kind == ENG_ODE ? "ode" : kind == ENG_MASSLESS ? "massless" : "?";
@@ -572,6 +577,92 @@ void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm)
 	eng_body_add_torque(w, r->carrier, t);
 }
 
+/* Four different rotors on four different carriers: their loads do not
+ * meet in one accumulator, so they may be summed side by side. */
+static int rotors4_distinct(const eng_world *w, const int rotor[4])
+{
+	int c[4];
+	for (int i = 0; i < 4; i++) {
+		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
+		c[i] = w->rotor[rotor[i]].carrier;
+	}
+	return rotor[0] != rotor[1] && rotor[0] != rotor[2] && rotor[0] != rotor[3] &&
+	       rotor[1] != rotor[2] && rotor[1] != rotor[3] && rotor[2] != rotor[3] &&
+	       c[0] != c[1] && c[0] != c[2] && c[0] != c[3] && c[1] != c[2] && c[1] != c[3] &&
+	       c[2] != c[3];
+}
+
+/* Built for AVX2 (a lane vector is one register) and for the baseline
+ * x86-64 (two SSE2 registers), chosen once at load time (as mls_star.c). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define WORLD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define WORLD_CLONES
+#endif
+
+typedef double w4 __attribute__((vector_size(32)));
+
+/* component k of four 3-vectors */
+#define LANES4(a, k) ((w4){(a)[0][k], (a)[1][k], (a)[2][k], (a)[3][k]})
+
+/* eng_rotor_add_forces4's loop for four rotors on distinct carriers with the
+ * carriers' state published (massless): wheel i in lane i, the same
+ * operations in the same order as the loop (plain GCC vectors, no
+ * contraction), so the same bits. */
+WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
+                                             const double f_n[4][3], const double p_world[4][3],
+                                             const double m_nm[4][3], const double drive_nm[4])
+{
+	eng_rotor *r[4];
+	eng_body *b[4];
+	for (int i = 0; i < 4; i++) {
+		r[i] = &w->rotor[rotor[i]];
+		b[i] = &w->body[r[i]->carrier];
+	}
+	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
+	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
+	const double *xp[4] = {b[0]->x, b[1]->x, b[2]->x, b[3]->x};
+	w4 c[3], a[3], f[3], d[3], mc[3], rc[3], t[3], td[3];
+	const w4 dr = {drive_nm[0], drive_nm[1], drive_nm[2], drive_nm[3]};
+	for (int k = 0; k < 3; k++) {
+		c[k] = LANES4(cp, k);
+		a[k] = LANES4(ap, k);
+		f[k] = LANES4(f_n, k);
+		d[k] = LANES4(p_world, k) - c[k];
+		rc[k] = c[k] - LANES4(xp, k);
+	}
+	/* v3_cross(mc, d, f); v3_add(mc, mc, m) */
+	mc[0] = d[1] * f[2] - d[2] * f[1];
+	mc[1] = d[2] * f[0] - d[0] * f[2];
+	mc[2] = d[0] * f[1] - d[1] * f[0];
+	for (int k = 0; k < 3; k++)
+		mc[k] = mc[k] + LANES4(m_nm, k);
+	const w4 ax = a[0] * mc[0] + a[1] * mc[1] + a[2] * mc[2];
+	const w4 nax = -ax;
+	for (int k = 0; k < 3; k++)
+		mc[k] += nax * a[k]; /* v3_axpy(mc, -ax, a) */
+	t[0] = rc[1] * f[2] - rc[2] * f[1];
+	t[1] = rc[2] * f[0] - rc[0] * f[2];
+	t[2] = rc[0] * f[1] - rc[1] * f[0];
+	const w4 ndr = -dr;
+	for (int k = 0; k < 3; k++)
+		td[k] = a[k] * ndr; /* v3_scale(td, a, -drive) */
+	const w4 tq = {r[0]->torque, r[1]->torque, r[2]->torque, r[3]->torque};
+	const w4 tq1 = (tq + ax) + dr;
+	w4 bt[3];
+	for (int k = 0; k < 3; k++) {
+		const w4 t0 = {b[0]->t[k], b[1]->t[k], b[2]->t[k], b[3]->t[k]};
+		bt[k] = ((t0 + t[k]) + mc[k]) + td[k];
+	}
+	for (int i = 0; i < 4; i++) {
+		r[i]->torque = tq1[i];
+		for (int k = 0; k < 3; k++) {
+			b[i]->f[k] += f[k][i];
+			b[i]->t[k] = bt[k][i];
+		}
+	}
+}
+
 void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
                            const double p_world[4][3], const double m_nm[4][3],
                            const double drive_nm[4])
@@ -587,6 +678,10 @@ void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4]
 	 * engine, operation for operation: the carrier's torque sums the moment
 	 * of the force about its centre of mass, the bearing's moment and the
 	 * drive's reaction, in that order */
+	if (w->rotor_world && rotors4_distinct(w, rotor)) {
+		rotor_forces4_lanes(w, rotor, f_n, p_world, m_nm, drive_nm);
+		return;
+	}
 	for (int i = 0; i < 4; i++) {
 		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
 		eng_rotor *r = &w->rotor[rotor[i]];

@@ -52,6 +52,11 @@
  * damping ratio about 0.35. Roll and pitch inertias (35, 110 kg m^2) are
  * assumed.
  */
+/* The lane vectors (veh_mb_read_back4) stay inside this file's static
+ * functions: the ABI note about 32-byte vectors without AVX does not
+ * concern them. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -74,6 +79,7 @@ struct veh_mb {
 	int spring[4];
 	double spring_pc[4][3], spring_pu[4][3]; /* mounts, body-fixed */
 	double wc_chassis[4][3];                 /* design wheel centre, chassis axes */
+	double wc_z[4];                          /* their z, wheel by wheel */
 	double spring_static_n[4];
 	double rack_axis[3];
 	double rack_pos, rack_vel, rack_acc;
@@ -954,6 +960,7 @@ int veh_mb_create(const veh_mb_def *def, eng_kind kind, double dt_s, veh_mb **ou
 		double rr[3];
 		sub3(rr, c->wheel_centre_m, cs.pos_m);
 		rot_t_mul(mb->wc_chassis[w], cs.rot, rr);
+		mb->wc_z[w] = mb->wc_chassis[w][2];
 	}
 	eng_info in;
 	eng_world_info(mb->w, &in);
@@ -1317,6 +1324,107 @@ void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[
 	o->sideslip_rad = fabs(vx) > 0.5 ? a[3] : 0.0;
 	for (int w = 0; w < 4; w++)
 		ws[w].steer_rad = a[4 + w];
+	o->rack_force_n = rack_force(mb, &s);
+}
+
+typedef double mb_v4 __attribute__((vector_size(32)));
+
+static inline __attribute__((always_inline)) mb_v4 v4_load(const double *p)
+{
+	mb_v4 v;
+	memcpy(&v, p, sizeof v);
+	return v;
+}
+
+static inline __attribute__((always_inline)) mb_v4 v4_splat(double a)
+{
+	return (mb_v4){a, a, a, a};
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MB_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MB_CLONES
+#endif
+
+/* The lane part of veh_mb_read_back4: from the wheels' centres and spin
+ * axes (wl) and the chassis' rotation R and position, the heading, the
+ * steer angle's atan2 arguments (sy, sx) and the suspension travel, four
+ * wheels at a time; wheel_geometry's operations lane for lane (plain GCC
+ * vectors, no contraction), so its bits. Cloned for AVX2 (a lane vector is
+ * one register), not inlined: the caller inlines the engine's getters,
+ * which a clone of another target would not. */
+MB_CLONES __attribute__((noinline)) static void
+wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
+              const struct veh_tire_wheels4 *wl, veh_mb_wheels4 *x, double sy[4], double sx[4])
+{
+	const mb_v4 a0 = v4_load(wl->spin_axis[0]), a1 = v4_load(wl->spin_axis[1]),
+	            a2 = v4_load(wl->spin_axis[2]);
+	/* heading: cross3(h, a, (0, 0, 1)) / norm3(h) */
+	const mb_v4 zero = v4_splat(0.0), one = v4_splat(1.0);
+	mb_v4 h0 = a1 * one - a2 * zero, h1 = a2 * zero - a0 * one, h2 = a0 * zero - a1 * zero;
+	const mb_v4 nn = h0 * h0 + h1 * h1 + h2 * h2;
+	mb_v4 n;
+	for (int l = 0; l < 4; l++)
+		n[l] = sqrt(nn[l]);
+	h0 /= n;
+	h1 /= n;
+	h2 /= n;
+	memcpy(x->heading[0], &h0, sizeof h0);
+	memcpy(x->heading[1], &h1, sizeof h1);
+	memcpy(x->heading[2], &h2, sizeof h2);
+	/* steer: atan2(-ac0, ac1) with ac the axis in chassis axes (R^T a) */
+	const mb_v4 y = -(v4_splat(R[0][0]) * a0 + v4_splat(R[1][0]) * a1 + v4_splat(R[2][0]) * a2);
+	const mb_v4 xs = v4_splat(R[0][1]) * a0 + v4_splat(R[1][1]) * a1 + v4_splat(R[2][1]) * a2;
+	memcpy(sy, &y, sizeof y);
+	memcpy(sx, &xs, sizeof xs);
+	/* the centre's height in chassis axes, from design */
+	const mb_v4 r0 = v4_load(wl->centre_m[0]) - pos[0], r1 = v4_load(wl->centre_m[1]) - pos[1],
+	            r2 = v4_load(wl->centre_m[2]) - pos[2];
+	const mb_v4 st = (v4_splat(R[0][2]) * r0 + v4_splat(R[1][2]) * r1 + v4_splat(R[2][2]) * r2) -
+	                 v4_load(wz);
+	memcpy(x->susp_travel_m, &st, sizeof st);
+}
+
+/* veh_mb_read_back with the wheels in lanes: the rotor state wheel by wheel
+ * into the tyres' lanes, the rest four wheels at a time (wheels4_lanes). */
+void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wheels4 *wl,
+                       veh_mb_wheels4 *x)
+{
+	eng_body_state s;
+	eng_body_get_state(mb->w, mb->chassis, &s);
+	memcpy(o->pos_m, s.pos_m, sizeof o->pos_m);
+	memcpy(o->rot, s.rot, sizeof o->rot);
+	memcpy(o->vel_m_s, s.vel_m_s, sizeof o->vel_m_s);
+	const double(*R)[3] = (const double(*)[3])s.rot;
+	const double *v = s.vel_m_s, *om = s.omega_rad_s;
+	const double vx = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2];
+	const double vy = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2];
+	o->vx_m_s = vx;
+	o->vy_m_s = vy;
+	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
+	for (int w = 0; w < 4; w++) {
+		double c[3], cv[3], a[3];
+		eng_rotor_get_state(mb->w, mb->rotor[w], c, cv, a, &wl->spin_rad_s[w],
+		                    &x->spin_angle_rad[w]);
+		for (int k = 0; k < 3; k++) {
+			wl->centre_m[k][w] = c[k];
+			wl->centre_vel_m_s[k][w] = cv[k];
+			wl->spin_axis[k][w] = a[k];
+		}
+	}
+	/* the chassis' angles and sideslip in lanes 0-3 (chassis_read), the
+	 * steer angles in lanes 4-7 */
+	double y[8] = {R[1][0], 0.0, R[2][1], vy};
+	double xs[8] = {R[0][0], 0.0, R[2][2], fabs(vx)}, ang[8];
+	asin_args(-R[2][0], &y[1], &xs[1]);
+	wheels4_lanes(R, s.pos_m, mb->wc_z, wl, x, y + 4, xs + 4);
+	veh_k_atan2_8(y, xs, ang);
+	o->yaw_rad = ang[0];
+	o->pitch_rad = ang[1];
+	o->roll_rad = ang[2];
+	o->sideslip_rad = fabs(vx) > 0.5 ? ang[3] : 0.0;
+	memcpy(x->steer_rad, ang + 4, sizeof x->steer_rad);
 	o->rack_force_n = rack_force(mb, &s);
 }
 

@@ -202,6 +202,23 @@ typedef struct veh_mb_step_read {
 /* With one read of the chassis: the above and veh_mb_wheel_states but for
  * the camber (camber_rad NaN: the tyres take it from the contact). */
 void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[4]);
+/* The wheels' part of the read-back in lanes (wheel w in lane w), for the
+ * vehicle step: what veh_wheel_state holds but for the centre, its
+ * velocity, the spin axis and spin (those go to the tyres' struct) and the
+ * camber (not formed). */
+typedef struct veh_mb_wheels4 {
+	double heading[3][4]; /* unit, world, in the ground plane: wheel forward */
+	double steer_rad[4];
+	double spin_angle_rad[4];
+	double susp_travel_m[4];
+} veh_mb_wheels4;
+
+struct veh_tire_wheels4; /* tire.h */
+/* veh_mb_read_back with the wheels in lanes: the tyres' inputs straight into
+ * wl (centre_m, centre_vel_m_s, spin_axis, spin_rad_s; dt_s is left as it
+ * is), the rest into x; the same bits as veh_mb_read_back. */
+void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wheels4 *wl,
+                       veh_mb_wheels4 *x);
 /* Suspension travel from design, + bump (also in veh_wheel_state). */
 double veh_mb_susp_travel_m(const veh_mb *mb, int wheel);
 double veh_mb_spring_force_n(const veh_mb *mb, int wheel);

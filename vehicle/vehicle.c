@@ -29,6 +29,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 /* tanh(x / scale) without libm's overflow path for large |x| (slow) */
 static double smooth_sign(double x, double scale)
@@ -57,7 +60,10 @@ struct veh {
 	const veh_tire_def *tire[4];
 	veh_tire_pack4 tire_pack; /* the four tyres' coefficients, for veh_tire_forces4 */
 	veh_tire_output to[4];
-	veh_wheel_state ws[4]; /* read after each multibody step, used by the next tyre pass */
+	/* read after each multibody step (veh_mb_read_back4): the next tyre
+	 * pass's inputs, and the rest of the wheels' state */
+	veh_tire_wheels4 wl;
+	veh_mb_wheels4 wx;
 	veh_state st;
 	veh_model_info info;
 	double prev_vel_w[3];
@@ -299,6 +305,7 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		v->to[w].fz_n = axle_static_fz(&v->def, w < 2);
 	}
 	veh_tire_pack4_init(&v->tire_pack, v->tire);
+	v->wl.dt_s = v->def.dt_s;
 	veh_mb_info mi;
 	veh_mb_get_info(v->mb, &mi);
 	v->info.engine = eng_kind_name(kind);
@@ -348,7 +355,7 @@ static void read_state(veh *v)
 {
 	veh_state *s = &v->st;
 	veh_mb_step_read cs;
-	veh_mb_read_back(v->mb, &cs, v->ws);
+	veh_mb_read_back4(v->mb, &cs, &v->wl, &v->wx);
 	s->t_s = veh_mb_time_s(v->mb);
 	memcpy(s->pos_m, cs.pos_m, sizeof s->pos_m);
 	s->heading_rad = cs.yaw_rad;
@@ -367,12 +374,11 @@ static void read_state(veh *v)
 	memcpy(v->prev_vel_w, cs.vel_m_s, sizeof v->prev_vel_w);
 	s->ax_mps2 = cs.rot[0][0] * aw[0] + cs.rot[1][0] * aw[1] + cs.rot[2][0] * aw[2];
 	s->ay_mps2 = cs.rot[0][1] * aw[0] + cs.rot[1][1] * aw[1] + cs.rot[2][1] * aw[2];
+	memcpy(s->road_wheel_angle_rad, v->wx.steer_rad, sizeof s->road_wheel_angle_rad);
+	memcpy(s->wheel_spin_rad, v->wx.spin_angle_rad, sizeof s->wheel_spin_rad);
+	memcpy(s->wheel_omega_rad_s, v->wl.spin_rad_s, sizeof s->wheel_omega_rad_s);
+	memcpy(s->susp_travel_m, v->wx.susp_travel_m, sizeof s->susp_travel_m);
 	for (int w = 0; w < 4; w++) {
-		const veh_wheel_state *ws = &v->ws[w];
-		s->road_wheel_angle_rad[w] = ws->steer_rad;
-		s->wheel_spin_rad[w] = ws->spin_angle_rad;
-		s->wheel_omega_rad_s[w] = ws->spin_rad_s;
-		s->susp_travel_m[w] = ws->susp_travel_m;
 		s->tire_fx_n[w] = v->to[w].fx_n;
 		s->tire_fy_n[w] = v->to[w].fy_n;
 		s->tire_fz_n[w] = v->to[w].fz_n;
@@ -502,34 +508,23 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	 * bit for bit) */
 	double drag = 0.5 * d->air_density_kg_m3 * d->drag_area_m2 * v->st.speed_mps *
 	              fabs(v->st.speed_mps);
-	veh_tire_wheels4 wl;
-	for (int w = 0; w < 4; w++) {
-		const veh_wheel_state *ws = &v->ws[w]; /* the state read after the last step */
-		for (int k = 0; k < 3; k++) {
-			wl.centre_m[k][w] = ws->centre_m[k];
-			wl.centre_vel_m_s[k][w] = ws->centre_vel_m_s[k];
-			wl.spin_axis[k][w] = ws->spin_axis[k];
-		}
-		wl.spin_rad_s[w] = ws->spin_rad_s;
-	}
-	wl.dt_s = dt;
 	veh_tire_world4 wo;
 	int bad_tyres = 0;
-	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &wl, v->ts, v->to, &wo, &bad_tyres) !=
+	/* v->wl: the wheels' state read after the last step */
+	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &v->wl, v->ts, v->to, &wo, &bad_tyres) !=
 	    CORE_OK)
 		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
 		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
 	const double drag_share = 0.25 * drag;
 	double drive_nm[4];
 	for (int w = 0; w < 4; w++) {
-		const veh_wheel_state *ws = &v->ws[w];
 		double *f = wo.f_n[w];
 		/* aero drag shared over the four wheel centres, along -heading */
 		for (int k = 0; k < 3; k++)
-			f[k] -= drag_share * ws->heading[k];
+			f[k] -= drag_share * v->wx.heading[k][w];
 		/* drive / brake plus rolling resistance at the wheel */
 		double rr = d->rolling_coefficient * v->to[w].fz_n * v->tire[w]->unloaded_radius_m *
-		            smooth_sign(ws->spin_rad_s, 1.0);
+		            smooth_sign(v->wl.spin_rad_s[w], 1.0);
 		drive_nm[w] = in->wheel_torque_nm[w] - rr;
 	}
 	veh_mb_apply_wheel_loads(v->mb, (const double(*)[3])wo.f_n, (const double(*)[3])wo.m_nm,
@@ -677,6 +672,8 @@ enum { N_CHANS = (int)(sizeof chans / sizeof chans[0]) };
 int veh_trace_setup(const veh *v, tr_trace *t, core_err *e)
 {
 	for (int i = 0; i < N_CHANS; i++) {
+		/* veh_trace_append reads the channels as veh_state's first fields */
+		CORE_ASSERT(chans[i].off == offsetof(veh_state, t_s) + (size_t)i * sizeof(double));
 		int r = tr_add_channel(t, chans[i].quantity, chans[i].unit, e);
 		if (r < 0)
 			return r;
@@ -742,28 +739,46 @@ void veh_trace_scene_meta(const veh_def *d, tr_trace *t)
 	}
 }
 
+/* The channels are veh_state's first N_CHANS fields, in VEH_CHANNELS' order
+ * (vehicle.h; veh_trace_setup checks each one's offset). */
+_Static_assert(offsetof(veh_state, tire_mz_nm[3]) == offsetof(veh_state, t_s) + 48 * sizeof(double),
+               "veh_state: the trace's channels are its first 49 doubles");
+
 int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 {
 	CORE_ASSERT(t->n_channels == N_CHANS);
 	if (t->n_samples == t->cap && tr_reserve(t, t->cap ? 2 * t->cap : 1024) != CORE_OK)
 		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
-	/* stores straight into the columns; their sum is finite only when each
-	 * value is (an overflow merely takes the slow path), so one test covers
-	 * the row */
-	const veh_state *s = &v->st;
+	/* stores straight into the columns (two channels a load on SSE2); their
+	 * sum is finite only when each value is (an overflow merely takes the
+	 * slow path), so one test covers the row */
+	const double *row = (const double *)((const char *)&v->st + offsetof(veh_state, t_s));
 	const size_t n = t->n_samples;
-	double sum = 0.0;
-	int k = 0;
-#define CHAN_STORE(q, u, f)                                                                        \
-	t->ch[k++].v[n] = s->f;                                                                    \
-	sum += s->f;
-	VEH_CHANNELS(CHAN_STORE)
-#undef CHAN_STORE
+	tr_channel *ch = t->ch;
+	int i = 0;
+	double sum;
+#ifdef __SSE2__
+	__m128d sum2 = _mm_setzero_pd();
+#pragma GCC unroll 24
+	for (; i + 2 <= N_CHANS; i += 2) {
+		const __m128d x = _mm_loadu_pd(row + i);
+		sum2 = _mm_add_pd(sum2, x);
+		_mm_storel_pd(ch[i].v + n, x);
+		_mm_storeh_pd(ch[i + 1].v + n, x);
+	}
+	sum = _mm_cvtsd_f64(sum2) + _mm_cvtsd_f64(_mm_unpackhi_pd(sum2, sum2));
+#else
+	sum = 0.0;
+#endif
+	for (; i < N_CHANS; i++) {
+		ch[i].v[n] = row[i];
+		sum += row[i];
+	}
 	if (!(sum - sum == 0.0)) {
-		for (int i = 0; i < N_CHANS; i++)
-			if (!isfinite(t->ch[i].v[n]))
+		for (int k = 0; k < N_CHANS; k++)
+			if (!isfinite(t->ch[k].v[n]))
 				return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
-				                   chans[i].quantity);
+				                   chans[k].quantity);
 	}
 	t->n_samples = n + 1;
 	return CORE_OK;

@@ -145,20 +145,25 @@ double veh_def_yaw_gain_linear(const veh_def *def, double speed_mps);
 
 /* Everything measured at the end of a vehicle step. SI, ISO 8855. */
 typedef struct veh_state {
+	/* the trace's channels, in its order (vehicle.c VEH_CHANNELS: veh_trace_append
+	 * reads them as one row) */
 	double t_s;
-	double pos_m[3];
-	double heading_rad, roll_rad, pitch_rad;
-	double vx_mps, vy_mps, speed_mps;
-	double yaw_rate_rad_s;
-	double ax_mps2, ay_mps2; /* at the CG, vehicle axes */
-	double sideslip_rad;
 	double steer_angle_rad, steer_rate_rad_s, steer_torque_nm;
+	double speed_mps;
+	double yaw_rate_rad_s;
+	double ay_mps2, ax_mps2; /* at the CG, vehicle axes */
+	double sideslip_rad;
 	double rack_pos_m, rack_force_n, kingpin_torque_nm, assist_torque_nm;
 	double throttle, brake;
+	double pos_m[3];
+	double heading_rad, roll_rad, pitch_rad;
 	double road_wheel_angle_rad[4];
-	double wheel_spin_rad[4], wheel_omega_rad_s[4];
+	double wheel_spin_rad[4];
 	double susp_travel_m[4];
 	double tire_fx_n[4], tire_fy_n[4], tire_fz_n[4], tire_mz_nm[4];
+	/* not in the trace */
+	double vx_mps, vy_mps;
+	double wheel_omega_rad_s[4];
 	double slip_angle_rad[4];
 	/* wall time of the last veh_step and of its parts (when timing is on) */
 	double step_time_s, mb_time_s, steer_time_s, tire_time_s;
