@@ -244,6 +244,10 @@ void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4]
 void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
                          double centre_vel_m_s[3], double axis[3], double *spin_rad_s,
                          double *angle_rad);
+/* eng_rotor_get_state of four rotors, lane i holding rotor[i]: the same bits. */
+void eng_rotor_get_states4(const eng_world *w, const int rotor[4], double centre_m[3][4],
+                           double centre_vel_m_s[3][4], double axis[3][4], double spin_rad_s[4],
+                           double angle_rad[4]);
 double eng_rotor_spin_rad_s(const eng_world *w, int rotor); /* relative to the carrier */
 double eng_rotor_angle_rad(const eng_world *w, int rotor);
 void eng_rotor_set_spin(eng_world *w, int rotor, double spin_rad_s);

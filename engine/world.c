@@ -581,15 +581,16 @@ void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm)
  * meet in one accumulator, so they may be summed side by side. */
 static int rotors4_distinct(const eng_world *w, const int rotor[4])
 {
-	int c[4];
+	_Static_assert(ENG_MAX_BODIES <= 32 && ENG_MAX_ROTORS <= 32, "one bit a body, a rotor");
+	unsigned rm = 0, cm = 0, dup = 0;
 	for (int i = 0; i < 4; i++) {
 		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
-		c[i] = w->rotor[rotor[i]].carrier;
+		const unsigned rb = 1u << rotor[i], cb = 1u << w->rotor[rotor[i]].carrier;
+		dup |= (rm & rb) | (cm & cb);
+		rm |= rb;
+		cm |= cb;
 	}
-	return rotor[0] != rotor[1] && rotor[0] != rotor[2] && rotor[0] != rotor[3] &&
-	       rotor[1] != rotor[2] && rotor[1] != rotor[3] && rotor[2] != rotor[3] &&
-	       c[0] != c[1] && c[0] != c[2] && c[0] != c[3] && c[1] != c[2] && c[1] != c[3] &&
-	       c[2] != c[3];
+	return !dup;
 }
 
 /* Built for AVX2 (a lane vector is one register) and for the baseline
@@ -601,6 +602,8 @@ static int rotors4_distinct(const eng_world *w, const int rotor[4])
 #endif
 
 typedef double w4 __attribute__((vector_size(32)));
+/* the same at any double's address, for the stores into callers' arrays */
+typedef double w4u __attribute__((vector_size(32), aligned(8), may_alias));
 
 /* component k of four 3-vectors */
 #define LANES4(a, k) ((w4){(a)[0][k], (a)[1][k], (a)[2][k], (a)[3][k]})
@@ -727,6 +730,65 @@ void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
 		*spin_rad_s = eng_rotor_spin_rad_s(w, rotor);
 	}
 	*angle_rad = r->angle;
+}
+
+/* eng_rotor_get_state's rotor_world branch for four rotors, lane i rotor i:
+ * eng_point_vel's operations lane for lane (plain GCC vectors, no
+ * contraction), so its bits. */
+WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const int rotor[4],
+                                             double centre_m[3][4], double centre_vel_m_s[3][4],
+                                             double axis[3][4], double spin_rad_s[4],
+                                             double angle_rad[4])
+{
+	const eng_rotor *r[4];
+	const eng_body *b[4];
+	for (int i = 0; i < 4; i++) {
+		r[i] = &w->rotor[rotor[i]];
+		b[i] = &w->body[r[i]->carrier];
+	}
+	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
+	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
+	const double *xp[4] = {b[0]->x, b[1]->x, b[2]->x, b[3]->x};
+	const double *vp[4] = {b[0]->v, b[1]->v, b[2]->v, b[3]->v};
+	const double *wp[4] = {b[0]->w, b[1]->w, b[2]->w, b[3]->w};
+	w4 c[3], rr[3], om[3], cv[3];
+	for (int k = 0; k < 3; k++) {
+		c[k] = LANES4(cp, k);
+		rr[k] = c[k] - LANES4(xp, k);
+		om[k] = LANES4(wp, k);
+	}
+	/* v3_cross(c, b->w, r); v3_add(out, b->v, c) */
+	cv[0] = LANES4(vp, 0) + (om[1] * rr[2] - om[2] * rr[1]);
+	cv[1] = LANES4(vp, 1) + (om[2] * rr[0] - om[0] * rr[2]);
+	cv[2] = LANES4(vp, 2) + (om[0] * rr[1] - om[1] * rr[0]);
+	for (int k = 0; k < 3; k++) {
+		*(w4u *)centre_m[k] = c[k];
+		*(w4u *)centre_vel_m_s[k] = cv[k];
+		*(w4u *)axis[k] = LANES4(ap, k);
+	}
+	*(w4u *)spin_rad_s = (w4){r[0]->spin, r[1]->spin, r[2]->spin, r[3]->spin};
+	*(w4u *)angle_rad = (w4){r[0]->angle, r[1]->angle, r[2]->angle, r[3]->angle};
+}
+
+void eng_rotor_get_states4(const eng_world *w, const int rotor[4], double centre_m[3][4],
+                           double centre_vel_m_s[3][4], double axis[3][4], double spin_rad_s[4],
+                           double angle_rad[4])
+{
+	for (int i = 0; i < 4; i++)
+		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
+	if (w->rotor_world) {
+		rotor_states4_lanes(w, rotor, centre_m, centre_vel_m_s, axis, spin_rad_s, angle_rad);
+		return;
+	}
+	for (int i = 0; i < 4; i++) {
+		double c[3], cv[3], a[3];
+		eng_rotor_get_state(w, rotor[i], c, cv, a, &spin_rad_s[i], &angle_rad[i]);
+		for (int k = 0; k < 3; k++) {
+			centre_m[k][i] = c[k];
+			centre_vel_m_s[k][i] = cv[k];
+			axis[k][i] = a[k];
+		}
+	}
 }
 
 double eng_rotor_spin_rad_s(const eng_world *w, int rotor)

@@ -552,10 +552,12 @@ static int same_bits(const double *a, const double *b, int n)
 	return memcmp(a, b, (size_t)n * sizeof *a) == 0;
 }
 
-/* veh_mb_apply_wheel_loads (eng_rotor_add_forces4) is veh_mb_apply_wheel_force
- * and veh_mb_apply_wheel_torque wheel by wheel, bit for bit, on both engines
- * and on each vehicle; and veh_mb_read_back gives veh_mb_chassis's,
- * veh_mb_wheel_states' and veh_mb_rack_force_n's bits. */
+/* veh_mb_apply_wheel_loads (eng_rotor_add_forces4: four lanes on the
+ * massless engine) is veh_mb_apply_wheel_force and veh_mb_apply_wheel_torque
+ * wheel by wheel, bit for bit, on both engines and on each vehicle;
+ * veh_mb_read_back gives veh_mb_chassis's, veh_mb_wheel_states' and
+ * veh_mb_rack_force_n's bits, and veh_mb_read_back4 (in lanes) those of
+ * veh_mb_read_back. */
 static int batched_loads_and_read_back_match(void)
 {
 	const char *names[] = {"eps_car", "ev", "minivan"};
@@ -621,6 +623,27 @@ static int batched_loads_and_read_back_match(void)
 					ENSURE(isfinite(a.camber_rad));
 					a.camber_rad = b.camber_rad = 0.0;
 					ENSURE(memcmp(&a, &b, sizeof a) == 0);
+				}
+				/* the read-back in lanes (eng_rotor_get_states4) against
+				 * the one wheel by wheel */
+				veh_mb_step_read rb4;
+				veh_tire_wheels4 wl4;
+				veh_mb_wheels4 wx4;
+				veh_mb_read_back4(mb[1], &rb4, &wl4, &wx4);
+				ENSURE(memcmp(&rb4, &rb, sizeof rb) == 0);
+				for (int w = 0; w < 4; w++) {
+					const veh_wheel_state *b = &wr[w];
+					for (int k = 0; k < 3; k++) {
+						ENSURE(same_bits(&wl4.centre_m[k][w], &b->centre_m[k], 1));
+						ENSURE(same_bits(&wl4.centre_vel_m_s[k][w],
+						                 &b->centre_vel_m_s[k], 1));
+						ENSURE(same_bits(&wl4.spin_axis[k][w], &b->spin_axis[k], 1));
+						ENSURE(same_bits(&wx4.heading[k][w], &b->heading[k], 1));
+					}
+					ENSURE(same_bits(&wl4.spin_rad_s[w], &b->spin_rad_s, 1));
+					ENSURE(same_bits(&wx4.steer_rad[w], &b->steer_rad, 1));
+					ENSURE(same_bits(&wx4.spin_angle_rad[w], &b->spin_angle_rad, 1));
+					ENSURE(same_bits(&wx4.susp_travel_m[w], &b->susp_travel_m, 1));
 				}
 			}
 			veh_mb_destroy(mb[0]);

@@ -76,6 +76,7 @@ struct veh_mb {
 	int chassis, rack, upright[4], rotor[4];
 	int rack_joint;
 	int tie_joint[4]; /* side a: the tie rod's inner end (rack or chassis) */
+	int n_steered, steered_tie[4]; /* the steered corners' tie_joint, in corner order */
 	int spring[4];
 	double spring_pc[4][3], spring_pu[4][3]; /* mounts, body-fixed */
 	double wc_chassis[4][3];                 /* design wheel centre, chassis axes */
@@ -944,6 +945,9 @@ int veh_mb_create(const veh_mb_def *def, eng_kind kind, double dt_s, veh_mb **ou
 	r = build(mb, e);
 	if (r == 0)
 		r = eng_world_finalize(mb->w, e);
+	for (int w = 0; w < 4; w++)
+		if (def->corner[w].steered)
+			mb->steered_tie[mb->n_steered++] = mb->tie_joint[w];
 	if (r < 0) {
 		veh_mb_destroy(mb);
 		return r;
@@ -999,9 +1003,8 @@ static void rack_drive(veh_mb *mb, double pos, double vel, double acc)
 		eng_joint_set_drive(mb->w, mb->rack_joint, pos, vel, acc);
 		return;
 	}
-	for (int w = 0; w < 4; w++)
-		if (mb->def.corner[w].steered)
-			eng_joint_set_slide(mb->w, mb->tie_joint[w], pos, vel);
+	for (int i = 0; i < mb->n_steered; i++)
+		eng_joint_set_slide(mb->w, mb->steered_tie[i], pos, vel);
 }
 
 void veh_mb_set_state_at_rest(veh_mb *mb, double speed_m_s)
@@ -1200,11 +1203,9 @@ static double rack_force(const veh_mb *mb, const eng_body_state *cs)
 {
 	double ax[3], F = 0.0;
 	rot_mul(ax, cs->rot, mb->rack_axis);
-	for (int w = 0; w < 4; w++) {
-		if (!mb->def.corner[w].steered)
-			continue;
+	for (int i = 0; i < mb->n_steered; i++) {
 		double f[3];
-		eng_joint_force_only(mb->w, mb->tie_joint[w], 0, f);
+		eng_joint_force_only(mb->w, mb->steered_tie[i], 0, f);
 		F += dot3(f, ax);
 	}
 	return F;
@@ -1352,9 +1353,8 @@ static inline __attribute__((always_inline)) mb_v4 v4_splat(double a)
  * steer angle's atan2 arguments (sy, sx) and the suspension travel, four
  * wheels at a time; wheel_geometry's operations lane for lane (plain GCC
  * vectors, no contraction), so its bits. Cloned for AVX2 (a lane vector is
- * one register), not inlined: the caller inlines the engine's getters,
- * which a clone of another target would not. */
-MB_CLONES __attribute__((noinline)) static void
+ * one register). */
+MB_CLONES static void
 wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
               const struct veh_tire_wheels4 *wl, veh_mb_wheels4 *x, double sy[4], double sx[4])
 {
@@ -1386,8 +1386,9 @@ wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
 	memcpy(x->susp_travel_m, &st, sizeof st);
 }
 
-/* veh_mb_read_back with the wheels in lanes: the rotor state wheel by wheel
- * into the tyres' lanes, the rest four wheels at a time (wheels4_lanes). */
+/* veh_mb_read_back with the wheels in lanes: the rotors' state straight into
+ * the tyres' lanes (eng_rotor_get_states4), the rest four wheels at a time
+ * (wheels4_lanes). */
 void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wheels4 *wl,
                        veh_mb_wheels4 *x)
 {
@@ -1403,16 +1404,8 @@ void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wh
 	o->vx_m_s = vx;
 	o->vy_m_s = vy;
 	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
-	for (int w = 0; w < 4; w++) {
-		double c[3], cv[3], a[3];
-		eng_rotor_get_state(mb->w, mb->rotor[w], c, cv, a, &wl->spin_rad_s[w],
-		                    &x->spin_angle_rad[w]);
-		for (int k = 0; k < 3; k++) {
-			wl->centre_m[k][w] = c[k];
-			wl->centre_vel_m_s[k][w] = cv[k];
-			wl->spin_axis[k][w] = a[k];
-		}
-	}
+	eng_rotor_get_states4(mb->w, mb->rotor, wl->centre_m, wl->centre_vel_m_s, wl->spin_axis,
+	                      wl->spin_rad_s, x->spin_angle_rad);
 	/* the chassis' angles and sideslip in lanes 0-3 (chassis_read), the
 	 * steer angles in lanes 4-7 */
 	double y[8] = {R[1][0], 0.0, R[2][1], vy};
