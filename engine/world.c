@@ -777,7 +777,8 @@ void eng_rotor_get_states4(const eng_world *w, const int rotor[4], double centre
 	for (int i = 0; i < 4; i++)
 		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
 	if (w->rotor_world) {
-		rotor_states4_lanes(w, rotor, centre_m, centre_vel_m_s, axis, spin_rad_s, angle_rad);
+		rotor_states4_lanes(w, rotor, centre_m, centre_vel_m_s, axis, spin_rad_s,
+		                    angle_rad);
 		return;
 	}
 	for (int i = 0; i < 4; i++) {

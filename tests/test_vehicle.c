@@ -634,16 +634,21 @@ static int batched_loads_and_read_back_match(void)
 				for (int w = 0; w < 4; w++) {
 					const veh_wheel_state *b = &wr[w];
 					for (int k = 0; k < 3; k++) {
-						ENSURE(same_bits(&wl4.centre_m[k][w], &b->centre_m[k], 1));
+						ENSURE(same_bits(&wl4.centre_m[k][w],
+						                 &b->centre_m[k], 1));
 						ENSURE(same_bits(&wl4.centre_vel_m_s[k][w],
 						                 &b->centre_vel_m_s[k], 1));
-						ENSURE(same_bits(&wl4.spin_axis[k][w], &b->spin_axis[k], 1));
-						ENSURE(same_bits(&wx4.heading[k][w], &b->heading[k], 1));
+						ENSURE(same_bits(&wl4.spin_axis[k][w],
+						                 &b->spin_axis[k], 1));
+						ENSURE(same_bits(&wx4.heading[k][w], &b->heading[k],
+						                 1));
 					}
 					ENSURE(same_bits(&wl4.spin_rad_s[w], &b->spin_rad_s, 1));
 					ENSURE(same_bits(&wx4.steer_rad[w], &b->steer_rad, 1));
-					ENSURE(same_bits(&wx4.spin_angle_rad[w], &b->spin_angle_rad, 1));
-					ENSURE(same_bits(&wx4.susp_travel_m[w], &b->susp_travel_m, 1));
+					ENSURE(same_bits(&wx4.spin_angle_rad[w], &b->spin_angle_rad,
+					                 1));
+					ENSURE(same_bits(&wx4.susp_travel_m[w], &b->susp_travel_m,
+					                 1));
 				}
 			}
 			veh_mb_destroy(mb[0]);

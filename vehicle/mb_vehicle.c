@@ -75,7 +75,7 @@ struct veh_mb {
 	double dt_s;
 	int chassis, rack, upright[4], rotor[4];
 	int rack_joint;
-	int tie_joint[4]; /* side a: the tie rod's inner end (rack or chassis) */
+	int tie_joint[4];              /* side a: the tie rod's inner end (rack or chassis) */
 	int n_steered, steered_tie[4]; /* the steered corners' tie_joint, in corner order */
 	int spring[4];
 	double spring_pc[4][3], spring_pu[4][3]; /* mounts, body-fixed */
@@ -1354,9 +1354,9 @@ static inline __attribute__((always_inline)) mb_v4 v4_splat(double a)
  * wheels at a time; wheel_geometry's operations lane for lane (plain GCC
  * vectors, no contraction), so its bits. Cloned for AVX2 (a lane vector is
  * one register). */
-MB_CLONES static void
-wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
-              const struct veh_tire_wheels4 *wl, veh_mb_wheels4 *x, double sy[4], double sx[4])
+MB_CLONES static void wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
+                                    const struct veh_tire_wheels4 *wl, veh_mb_wheels4 *x,
+                                    double sy[4], double sx[4])
 {
 	const mb_v4 a0 = v4_load(wl->spin_axis[0]), a1 = v4_load(wl->spin_axis[1]),
 	            a2 = v4_load(wl->spin_axis[2]);
@@ -1381,8 +1381,9 @@ wheels4_lanes(const double R[3][3], const double pos[3], const double wz[4],
 	/* the centre's height in chassis axes, from design */
 	const mb_v4 r0 = v4_load(wl->centre_m[0]) - pos[0], r1 = v4_load(wl->centre_m[1]) - pos[1],
 	            r2 = v4_load(wl->centre_m[2]) - pos[2];
-	const mb_v4 st = (v4_splat(R[0][2]) * r0 + v4_splat(R[1][2]) * r1 + v4_splat(R[2][2]) * r2) -
-	                 v4_load(wz);
+	const mb_v4 st =
+	        (v4_splat(R[0][2]) * r0 + v4_splat(R[1][2]) * r1 + v4_splat(R[2][2]) * r2) -
+	        v4_load(wz);
 	memcpy(x->susp_travel_m, &st, sizeof st);
 }
 
