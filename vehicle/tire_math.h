@@ -62,16 +62,23 @@ static TK_INLINE T TKF(tk_atan)(T x)
 {
 	const double *p = TKF(tk_atan_p);
 	T ax = TK_ABS(x);
-	M big = TK_GT(ax, 2.41421356237309504880); /* tan(3 pi / 8) */
-	M mid = TK_GT(ax, 0.41421356237309504880) & ~big;
-	T num = TK_SEL(big, TK_SPLAT(-1.0), TK_SEL(mid, ax - 1.0, ax));
-	T den = TK_SEL(big, ax, TK_SEL(mid, ax + 1.0, TK_SPLAT(1.0)));
-	T t = num / den;
-	/* pi/2 and pi/4 as hi + lo */
-	T base_hi = TK_SEL(big, TK_SPLAT(1.5707963267948966),
-	                   TK_SEL(mid, TK_SPLAT(0.78539816339744828), TK_SPLAT(0.0)));
-	T base_lo = TK_SEL(big, TK_SPLAT(6.123233995736766e-17),
-	                   TK_SEL(mid, TK_SPLAT(3.061616997868383e-17), TK_SPLAT(0.0)));
+	M mid = TK_GT(ax, 0.41421356237309504880); /* tan(pi / 8) */
+	/* no lane reduced (the tyre's usual case): t = ax / 1 = ax, and the
+	 * bases' +0 adds are exact (t >= 0), so the short form has the bits */
+	int red = TK_ANY(mid);
+	T t = ax, base_hi = ax, base_lo = ax;
+	if (red) {
+		M big = TK_GT(ax, 2.41421356237309504880); /* tan(3 pi / 8) */
+		mid = mid & ~big;
+		T num = TK_SEL(big, TK_SPLAT(-1.0), TK_SEL(mid, ax - 1.0, ax));
+		T den = TK_SEL(big, ax, TK_SEL(mid, ax + 1.0, TK_SPLAT(1.0)));
+		t = num / den;
+		/* pi/2 and pi/4 as hi + lo */
+		base_hi = TK_SEL(big, TK_SPLAT(1.5707963267948966),
+		                 TK_SEL(mid, TK_SPLAT(0.78539816339744828), TK_SPLAT(0.0)));
+		base_lo = TK_SEL(big, TK_SPLAT(6.123233995736766e-17),
+		                 TK_SEL(mid, TK_SPLAT(3.061616997868383e-17), TK_SPLAT(0.0)));
+	}
 	/* P(z) by Estrin's scheme (a shorter dependency chain than Horner's) */
 	T z = t * t;
 	T z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
@@ -79,16 +86,28 @@ static TK_INLINE T TKF(tk_atan)(T x)
 	T a3 = p[6] + p[7] * z, a4 = p[8] + p[9] * z;
 	T b0 = a0 + a1 * z2, b1 = a2 + a3 * z2, b2 = a4 + p[10] * z2;
 	T q = (b0 + b1 * z4) + b2 * z8;
-	T y = base_hi + (t + (t * z * q + base_lo));
+	T y = red ? base_hi + (t + (t * z * q + base_lo)) : t + t * z * q;
 	return TK_COPYSIGN(y, x);
 }
 
 /* x + 1.5 * 2^52 - 1.5 * 2^52: x rounded to the nearest integer (|x| < 2^51) */
 #define TK_ROUND_SHIFTER 6755399441055744.0
 
-static TK_INLINE void TKF(tk_sincos_poly)(T x, T *s, T *c)
+/* sin r, cos r on the reduced interval |r| <= pi/4 */
+static TK_INLINE void TKF(tk_sincos_r)(T r, T *s, T *c)
 {
 	const double *sp = TKF(tk_sin_p), *cp = TKF(tk_cos_p);
+	T z = r * r;
+	T z2 = z * z, z4 = z2 * z2;
+	/* S(z), C(z) by Estrin's scheme */
+	T ps = (sp[0] + sp[1] * z) + (sp[2] + sp[3] * z) * z2 + (sp[4] + sp[5] * z) * z4;
+	*s = r + r * z * ps;
+	T pc = (cp[0] + cp[1] * z) + (cp[2] + cp[3] * z) * z2 + (cp[4] + cp[5] * z) * z4;
+	*c = 1.0 - (0.5 * z - z * z * pc);
+}
+
+static TK_INLINE void TKF(tk_sincos_poly)(T x, T *s, T *c)
+{
 	T kd = (x * 0.63661977236758134308 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x 2/pi */
 	M k = TK_BITS(kd + TK_ROUND_SHIFTER);                                      /* low bits: k */
 	/* pi/2 = 1.5707963267341256 + 6.077100506303966e-11 (33 bits each: k times
@@ -96,13 +115,8 @@ static TK_INLINE void TKF(tk_sincos_poly)(T x, T *s, T *c)
 	T r = x - kd * 1.5707963267341256;
 	r = r - kd * 6.077100506303966e-11;
 	r = r - kd * 2.0222662487959506e-21;
-	T z = r * r;
-	T z2 = z * z, z4 = z2 * z2;
-	/* S(z), C(z) by Estrin's scheme */
-	T ps = (sp[0] + sp[1] * z) + (sp[2] + sp[3] * z) * z2 + (sp[4] + sp[5] * z) * z4;
-	T sr = r + r * z * ps;
-	T pc = (cp[0] + cp[1] * z) + (cp[2] + cp[3] * z) * z2 + (cp[4] + cp[5] * z) * z4;
-	T cr = 1.0 - (0.5 * z - z * z * pc);
+	T sr, cr;
+	TKF(tk_sincos_r)(r, &sr, &cr);
 	M odd = -(k & 1);               /* quadrants 1, 3: swap */
 	M sneg = -((k >> 1) & 1);       /* quadrants 2, 3: sin negated */
 	M cneg = -(((k + 1) >> 1) & 1); /* quadrants 1, 2: cos negated */
@@ -127,6 +141,12 @@ static __attribute__((noinline, cold)) void TKF(tk_sincos_far)(const T *x, M far
 
 static TK_INLINE void TKF(tk_sincos)(T x, T *s, T *c)
 {
+	/* |x| <= 0.78 < pi/4 (the tyre's usual case): x 2/pi rounds to k = +0,
+	 * so r = x - 0 = x and the quadrant is 0: the polynomials alone */
+	if (TK_ALL(TK_LE(TK_ABS(x), 0.78))) {
+		TKF(tk_sincos_r)(x, s, c);
+		return;
+	}
 	TKF(tk_sincos_poly)(x, s, c);
 	M far = ~TK_LE(TK_ABS(x), 1e5);
 	if (CORE_NEVER(TK_ANY(far))) {
@@ -153,28 +173,40 @@ static TK_INLINE T TKF(tk_cos)(T x)
 	return c;
 }
 
-/* x = k ln2 + r: *p2k = 2^k, returns expm1(r) */
-static TK_INLINE T TKF(tk_exp_reduce)(T x, T *p2k)
+/* E(r) of expm1 r = r + r^2/2 + r^3 E(r), |r| <= ln2/2 */
+static TK_INLINE T TKF(tk_expm1_r)(T r)
 {
 	const double *p = TKF(tk_expm1_p);
-	x = TK_SEL(TK_LT(x, -700.0), TK_SPLAT(-700.0), TK_SEL(TK_GT(x, 700.0), TK_SPLAT(700.0), x));
-	T kd = (x * 1.4426950408889634074 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x / ln 2 */
-	M k = TK_BITS(kd + TK_ROUND_SHIFTER) & 0xfff;
-	/* ln 2 = 0.6931471804855391 (33 bits: k times it exact) + 7.440617110012397e-11 */
-	T r = x - kd * 0.6931471804855391;
-	r = r - kd * 7.440617110012397e-11;
 	/* E(r) by Estrin's scheme */
 	T r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
 	T a0 = p[0] + p[1] * r, a1 = p[2] + p[3] * r, a2 = p[4] + p[5] * r;
 	T a3 = p[6] + p[7] * r, a4 = p[8] + p[9] * r;
 	T b0 = a0 + a1 * r2, b1 = a2 + a3 * r2, b2 = a4 + p[10] * r2;
 	T q = (b0 + b1 * r4) + b2 * r8;
-	*p2k = TK_FROM_BITS(((k + 1023) & 0xfff) << 52);
 	return r + (0.5 * r2 + r2 * r * q);
+}
+
+/* |x| <= 0.34 < ln2/2 (the tyre's usual case): x / ln 2 rounds to k = +0, so
+ * r = x - 0 = x and 2^k = 1 exactly: the polynomial alone */
+#define TK_EXP_SMALL(x) TK_ALL(TK_LE(TK_ABS(x), 0.34))
+
+/* x = k ln2 + r: *p2k = 2^k, returns expm1(r) */
+static TK_INLINE T TKF(tk_exp_reduce)(T x, T *p2k)
+{
+	x = TK_SEL(TK_LT(x, -700.0), TK_SPLAT(-700.0), TK_SEL(TK_GT(x, 700.0), TK_SPLAT(700.0), x));
+	T kd = (x * 1.4426950408889634074 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x / ln 2 */
+	M k = TK_BITS(kd + TK_ROUND_SHIFTER) & 0xfff;
+	/* ln 2 = 0.6931471804855391 (33 bits: k times it exact) + 7.440617110012397e-11 */
+	T r = x - kd * 0.6931471804855391;
+	r = r - kd * 7.440617110012397e-11;
+	*p2k = TK_FROM_BITS(((k + 1023) & 0xfff) << 52);
+	return TKF(tk_expm1_r)(r);
 }
 
 static TK_INLINE T TKF(tk_expm1)(T x)
 {
+	if (TK_EXP_SMALL(x)) /* (1 - 1) + 1 e */
+		return 0.0 + TKF(tk_expm1_r)(x);
 	T t;
 	T e = TKF(tk_exp_reduce)(x, &t);
 	return (t - 1.0) + t * e;
@@ -182,6 +214,8 @@ static TK_INLINE T TKF(tk_expm1)(T x)
 
 static TK_INLINE T TKF(tk_exp)(T x)
 {
+	if (TK_EXP_SMALL(x)) /* 1 + 1 e */
+		return 1.0 + TKF(tk_expm1_r)(x);
 	T t;
 	T e = TKF(tk_exp_reduce)(x, &t);
 	return t + t * e;
