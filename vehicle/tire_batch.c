@@ -108,22 +108,27 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 	}
 
 /* the lanes' states and outputs into the four tyres' structs */
-#define TIRE_BATCH_SCATTER                                                                         \
-	for (int w = 0; w < 4; w++) {                                                              \
-		st[w].lat_deflection_m = lat[w];                                                   \
-		st[w].long_deflection_m = lon[w];                                                  \
-		veh_tire_output *o = &out[w];                                                      \
-		o->fx_n = to.fx[w];                                                                \
-		o->fy_n = to.fy[w];                                                                \
-		o->fz_n = to.fz[w];                                                                \
-		o->mz_nm = to.mz[w];                                                               \
-		o->slip_angle_rad = to.alpha[w];                                                   \
-		o->slip_ratio = to.kappa[w];                                                       \
-		o->slip_angle_eff_rad = to.alpha_eff[w];                                           \
-		o->slip_ratio_eff = to.kappa_eff[w];                                               \
-		o->pneumatic_trail_m = to.trail[w];                                                \
-		o->residual_torque_nm = to.mzr[w];                                                 \
-		o->effective_radius_m = to.re[w];                                                  \
+#define TIRE_BATCH_SCATTER TKF(tire_scatter)(st, out, lat, lon, &to);
+
+/* the portable build: lane by lane */
+#define TIRE_SCATTER_BODY                                                                          \
+	{                                                                                          \
+		for (int w = 0; w < 4; w++) {                                                      \
+			st[w].lat_deflection_m = lat[w];                                           \
+			st[w].long_deflection_m = lon[w];                                          \
+			veh_tire_output *o = &out[w];                                              \
+			o->fx_n = to->fx[w];                                                       \
+			o->fy_n = to->fy[w];                                                       \
+			o->fz_n = to->fz[w];                                                       \
+			o->mz_nm = to->mz[w];                                                      \
+			o->slip_angle_rad = to->alpha[w];                                          \
+			o->slip_ratio = to->kappa[w];                                              \
+			o->slip_angle_eff_rad = to->alpha_eff[w];                                  \
+			o->slip_ratio_eff = to->kappa_eff[w];                                      \
+			o->pneumatic_trail_m = to->trail[w];                                       \
+			o->residual_torque_nm = to->mzr[w];                                        \
+			o->effective_radius_m = to->re[w];                                         \
+		}                                                                                  \
 	}
 
 /* four wheels on the road: the road under each (flat: no query), the lanes'
@@ -176,6 +181,9 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #include "tire_math.h"
 #include "tire_model.h"
 
+static TK_INLINE void tire_scatter_v(veh_tire_state *st, veh_tire_output *out, T lat, T lon,
+                                     const tire_out_v *to) TIRE_SCATTER_BODY
+
 static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_tire_input *in,
                      veh_tire_output *out) TIRE_BATCH_BODY
 
@@ -195,6 +203,63 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
 #include "tire_math.h"
 #include "tire_model.h"
 
+/* The AVX2 build: the outputs' columns transposed into the tyres' rows, four
+ * fields a store (veh_tire_output is eleven doubles: fx fy fz mz, the four
+ * slips, trail mzr re), the states two a store. The same values. */
+#define TK_AT(base, w, size, off) ((double *)((char *)(base) + (w) * (size) + (off)))
+
+/* lane w of a, b, c, d to the four doubles at byte off in element w of base */
+static TK_INLINE void tk_put4x4_a(void *base, size_t size, size_t off, T a, T b, T c, T d)
+{
+	__m256d t0 = _mm256_unpacklo_pd((__m256d)a, (__m256d)b); /* a0 b0 a2 b2 */
+	__m256d t1 = _mm256_unpackhi_pd((__m256d)a, (__m256d)b); /* a1 b1 a3 b3 */
+	__m256d t2 = _mm256_unpacklo_pd((__m256d)c, (__m256d)d);
+	__m256d t3 = _mm256_unpackhi_pd((__m256d)c, (__m256d)d);
+	_mm256_storeu_pd(TK_AT(base, 0, size, off), _mm256_permute2f128_pd(t0, t2, 0x20));
+	_mm256_storeu_pd(TK_AT(base, 1, size, off), _mm256_permute2f128_pd(t1, t3, 0x20));
+	_mm256_storeu_pd(TK_AT(base, 2, size, off), _mm256_permute2f128_pd(t0, t2, 0x31));
+	_mm256_storeu_pd(TK_AT(base, 3, size, off), _mm256_permute2f128_pd(t1, t3, 0x31));
+}
+
+/* lane w of a, b to the two doubles at byte off in element w of base */
+static TK_INLINE void tk_put4x2_a(void *base, size_t size, size_t off, T a, T b)
+{
+	__m256d t0 = _mm256_unpacklo_pd((__m256d)a, (__m256d)b); /* a0 b0 a2 b2 */
+	__m256d t1 = _mm256_unpackhi_pd((__m256d)a, (__m256d)b); /* a1 b1 a3 b3 */
+	_mm_storeu_pd(TK_AT(base, 0, size, off), _mm256_castpd256_pd128(t0));
+	_mm_storeu_pd(TK_AT(base, 1, size, off), _mm256_castpd256_pd128(t1));
+	_mm_storeu_pd(TK_AT(base, 2, size, off), _mm256_extractf128_pd(t0, 1));
+	_mm_storeu_pd(TK_AT(base, 3, size, off), _mm256_extractf128_pd(t1, 1));
+}
+
+static TK_INLINE void tire_scatter_a(veh_tire_state *st, veh_tire_output *out, T lat, T lon,
+                                     const tire_out_a *to)
+{
+	_Static_assert(sizeof(veh_tire_output) == 11 * sizeof(double) &&
+	                       offsetof(veh_tire_output, fy_n) == 1 * sizeof(double) &&
+	                       offsetof(veh_tire_output, fz_n) == 2 * sizeof(double) &&
+	                       offsetof(veh_tire_output, mz_nm) == 3 * sizeof(double) &&
+	                       offsetof(veh_tire_output, slip_angle_rad) == 4 * sizeof(double) &&
+	                       offsetof(veh_tire_output, slip_ratio) == 5 * sizeof(double) &&
+	                       offsetof(veh_tire_output, slip_angle_eff_rad) == 6 * sizeof(double) &&
+	                       offsetof(veh_tire_output, slip_ratio_eff) == 7 * sizeof(double) &&
+	                       offsetof(veh_tire_output, pneumatic_trail_m) == 8 * sizeof(double) &&
+	                       offsetof(veh_tire_output, residual_torque_nm) == 9 * sizeof(double) &&
+	                       offsetof(veh_tire_output, effective_radius_m) == 10 * sizeof(double),
+	               "veh_tire_output: eleven doubles in this order");
+	_Static_assert(sizeof(veh_tire_state) == 2 * sizeof(double) &&
+	                       offsetof(veh_tire_state, long_deflection_m) == sizeof(double),
+	               "veh_tire_state: two doubles");
+	const size_t so = sizeof *out;
+	tk_put4x2_a(st, sizeof *st, 0, lat, lon);
+	tk_put4x4_a(out, so, offsetof(veh_tire_output, fx_n), to->fx, to->fy, to->fz, to->mz);
+	tk_put4x4_a(out, so, offsetof(veh_tire_output, slip_angle_rad), to->alpha, to->kappa,
+	            to->alpha_eff, to->kappa_eff);
+	tk_put4x2_a(out, so, offsetof(veh_tire_output, pneumatic_trail_m), to->trail, to->mzr);
+	for (int w = 0; w < 4; w++)
+		out[w].effective_radius_m = to->re[w];
+}
+
         static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st,
                              const veh_tire_input *in, veh_tire_output *out) TIRE_BATCH_BODY
 
@@ -203,6 +268,7 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
+#undef TK_AT
 #pragma GCC pop_options
 #define TIRE_HAVE_AVX2 1
 #endif
