@@ -1674,11 +1674,10 @@ static int world_equal(const veh_tire_world4 *wo, int w, const double f[3], cons
  * and veh_tire_output_world. Random wheel states on the flat road and on
  * one with edges, ramps, shoulders and patches under the wheels, four tyre
  * variants at once, four steps with the relaxation states carried; then
- * one non-finite wheel. */
-static int road_batch_equals_scalar_chain(void)
+ * one non-finite wheel. known: the pack's all_mf_ellipse (the build of
+ * tire_model.h with the known lanes) expected. */
+static int road_batch_check(const veh_tire_def defs[4], int known)
 {
-	veh_tire_def defs[4] = {tire_grid_def(0), tire_grid_def(1), tire_grid_def(2),
-	                        tire_grid_def(4)};
 	veh_road_def roads[2] = {veh_road_default_def(), veh_road_default_def()};
 	veh_road_def *r = &roads[1];
 	r->right_edge.enabled = r->left_edge.enabled = 1;
@@ -1709,6 +1708,7 @@ static int road_batch_equals_scalar_chain(void)
 		}
 		veh_tire_pack4 pk;
 		veh_tire_pack4_init(&pk, lane_def);
+		ENSURE(pk.all_mf_ellipse == known);
 		for (int step = 0; step < 4; step++) {
 			veh_tire_wheels4 wl;
 			random_wheels(&seed, r0, &wl);
@@ -1751,6 +1751,25 @@ static int road_batch_equals_scalar_chain(void)
 	ENSURE(in_contact > compared / 5 && in_contact < compared * 9 / 10);
 	ENSURE(on_edge > compared / 8);
 	return 0;
+}
+
+static int road_batch_equals_scalar_chain(void)
+{
+	/* the ellipse, saturation 0.6 with camber terms, the weighting
+	 * functions, a linear tyre: the general build */
+	const veh_tire_def mixed[4] = {tire_grid_def(0), tire_grid_def(1), tire_grid_def(2),
+	                               tire_grid_def(4)};
+	/* the shipped .tir tyres (and one more variant): the known lanes' build */
+	veh_tire_def cars[4] = {tire_grid_def(0), tire_grid_def(1)};
+	const char *files[] = {"minivan_205_65r16.tir", "ev_135_70r12.tir"};
+	for (int i = 0; i < 2; i++) {
+		char path[512];
+		snprintf(path, sizeof path, "%s/tires/%s", ASSETS, files[i]);
+		core_err e, w;
+		int nw = -1;
+		ENSURE(veh_tir_load(path, &cars[2 + i], &nw, &w, &e) == CORE_OK);
+	}
+	return road_batch_check(mixed, 0) || road_batch_check(cars, 1);
 }
 
 static const test_case cases[] = {

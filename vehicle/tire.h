@@ -191,6 +191,7 @@ typedef struct veh_tire_pack4 {
 	double c[VEH_TIRE_PACK_DOUBLES][4]; /* coefficient columns, one per tyre */
 	long long is_mf[4];                 /* -1: model VEH_TIRE_MF */
 	long long comb_mf[4];               /* -1: combined VEH_TIRE_COMBINED_MF */
+	int all_mf_ellipse; /* all four MF with the ellipse, every effect on (tire_batch.c) */
 } veh_tire_pack4;
 
 void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4]);

@@ -66,11 +66,25 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 		p->is_mf[w] = -(long long)(d->model == VEH_TIRE_MF);
 		p->comb_mf[w] = -(long long)(d->combined == VEH_TIRE_COMBINED_MF);
 	}
+	/* the known lanes of tire_model.h (TK_SPEC): every tyre an MF one with the
+	 * ellipse and every effect on (the .tir cars) */
+	p->all_mf_ellipse = 1;
+	for (int w = 0; w < 4; w++) {
+		const veh_tire_def *d = defs[w];
+		if (!(d->model == VEH_TIRE_MF && d->combined != VEH_TIRE_COMBINED_MF &&
+		      d->trail_scale != 0.0 && d->residual_scale != 0.0 && d->saturation > 0.0 &&
+		      d->relaxation_length_m > 0.0 && d->long_relaxation_length_m > 0.0 &&
+		      (d->mf.pky4 == 0.0 || d->mf.pky4 == 2.0) && d->mf.pty1 > 0.0 &&
+		      d->mf.pty2 > 0.0 && d->mf.lmuy != 0.0))
+			p->all_mf_ellipse = 0;
+	}
 }
 
 /* ---- the model for four lanes: portable, then the AVX2 clone ---- */
 
-#define TK_DEF_ARG const veh_tire_pack4 *def
+#define TK_DEF_ARG const veh_tire_pack4 *def, __attribute__((unused)) const int tk_spec
+#define TK_DEF     def, tk_spec
+#define TK_SPEC    tk_spec
 #define PM(f)      TKF(tk_load)(def->c[TP_##f])
 #define PD(f)      TKF(tk_load)(def->c[TP_##f])
 #define TK_IS_MF   TKF(tk_loadm)(def->is_mf)
@@ -102,34 +116,13 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 		         st[3].lat_deflection_m};                                                  \
 		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
 		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
-		M bad = TKF(tire_step)(def, &lat, &lon, &ti, &to);                                 \
+		M bad = TKF(tire_step)(def, 0, &lat, &lon, &ti, &to);                              \
 		TIRE_BATCH_SCATTER                                                                 \
 		return TKF(tk_movemask)(bad);                                                      \
 	}
 
 /* the lanes' states and outputs into the four tyres' structs */
 #define TIRE_BATCH_SCATTER TKF(tire_scatter)(st, out, lat, lon, &to);
-
-/* the portable build: lane by lane */
-#define TIRE_SCATTER_BODY                                                                          \
-	{                                                                                          \
-		for (int w = 0; w < 4; w++) {                                                      \
-			st[w].lat_deflection_m = lat[w];                                           \
-			st[w].long_deflection_m = lon[w];                                          \
-			veh_tire_output *o = &out[w];                                              \
-			o->fx_n = to->fx[w];                                                       \
-			o->fy_n = to->fy[w];                                                       \
-			o->fz_n = to->fz[w];                                                       \
-			o->mz_nm = to->mz[w];                                                      \
-			o->slip_angle_rad = to->alpha[w];                                          \
-			o->slip_ratio = to->kappa[w];                                              \
-			o->slip_angle_eff_rad = to->alpha_eff[w];                                  \
-			o->slip_ratio_eff = to->kappa_eff[w];                                      \
-			o->pneumatic_trail_m = to->trail[w];                                       \
-			o->residual_torque_nm = to->mzr[w];                                        \
-			o->effective_radius_m = to->re[w];                                         \
-		}                                                                                  \
-	}
 
 /* four wheels on the road: the road under each (flat: no query), the lanes'
  * step, the states, outputs and world forces back */
@@ -164,7 +157,10 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
 		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
 		T f[3], m[3], pt[3];                                                               \
-		M bad = TKF(tire_road_step)(def, &lat, &lon, &tw, &to, f, m, pt);                  \
+		/* the .tir cars' tyres: the known lanes' build (tire_model.h) */                  \
+		M bad = def->all_mf_ellipse                                                        \
+		                ? TKF(tire_road_step)(def, 1, &lat, &lon, &tw, &to, f, m, pt)      \
+		                : TKF(tire_road_step)(def, 0, &lat, &lon, &tw, &to, f, m, pt);     \
 		TIRE_BATCH_SCATTER                                                                 \
 		for (int w = 0; w < 4; w++)                                                        \
 			for (int i = 0; i < 3; i++) {                                              \
@@ -181,8 +177,27 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #include "tire_math.h"
 #include "tire_model.h"
 
+/* the portable build: lane by lane */
 static TK_INLINE void tire_scatter_v(veh_tire_state *st, veh_tire_output *out, T lat, T lon,
-                                     const tire_out_v *to) TIRE_SCATTER_BODY
+                                     const tire_out_v *to)
+{
+	for (int w = 0; w < 4; w++) {
+		st[w].lat_deflection_m = lat[w];
+		st[w].long_deflection_m = lon[w];
+		veh_tire_output *o = &out[w];
+		o->fx_n = to->fx[w];
+		o->fy_n = to->fy[w];
+		o->fz_n = to->fz[w];
+		o->mz_nm = to->mz[w];
+		o->slip_angle_rad = to->alpha[w];
+		o->slip_ratio = to->kappa[w];
+		o->slip_angle_eff_rad = to->alpha_eff[w];
+		o->slip_ratio_eff = to->kappa_eff[w];
+		o->pneumatic_trail_m = to->trail[w];
+		o->residual_torque_nm = to->mzr[w];
+		o->effective_radius_m = to->re[w];
+	}
+}
 
 static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_tire_input *in,
                      veh_tire_output *out) TIRE_BATCH_BODY
@@ -203,10 +218,13 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
 #include "tire_math.h"
 #include "tire_model.h"
 
-/* The AVX2 build: the outputs' columns transposed into the tyres' rows, four
- * fields a store (veh_tire_output is eleven doubles: fx fy fz mz, the four
- * slips, trail mzr re), the states two a store. The same values. */
-#define TK_AT(base, w, size, off) ((double *)((char *)(base) + (w) * (size) + (off)))
+        /* The AVX2 build: the outputs' columns transposed into the tyres' rows, four
+         * fields a store (veh_tire_output is eleven doubles: fx fy fz mz, the four
+         * slips, trail mzr re), the states two a store. The same values. */
+        static TK_INLINE double *tk_at_a(void *base, int w, size_t size, size_t off)
+{
+	return (double *)((char *)base + w * size + off);
+}
 
 /* lane w of a, b, c, d to the four doubles at byte off in element w of base */
 static TK_INLINE void tk_put4x4_a(void *base, size_t size, size_t off, T a, T b, T c, T d)
@@ -215,10 +233,10 @@ static TK_INLINE void tk_put4x4_a(void *base, size_t size, size_t off, T a, T b,
 	__m256d t1 = _mm256_unpackhi_pd((__m256d)a, (__m256d)b); /* a1 b1 a3 b3 */
 	__m256d t2 = _mm256_unpacklo_pd((__m256d)c, (__m256d)d);
 	__m256d t3 = _mm256_unpackhi_pd((__m256d)c, (__m256d)d);
-	_mm256_storeu_pd(TK_AT(base, 0, size, off), _mm256_permute2f128_pd(t0, t2, 0x20));
-	_mm256_storeu_pd(TK_AT(base, 1, size, off), _mm256_permute2f128_pd(t1, t3, 0x20));
-	_mm256_storeu_pd(TK_AT(base, 2, size, off), _mm256_permute2f128_pd(t0, t2, 0x31));
-	_mm256_storeu_pd(TK_AT(base, 3, size, off), _mm256_permute2f128_pd(t1, t3, 0x31));
+	_mm256_storeu_pd(tk_at_a(base, 0, size, off), _mm256_permute2f128_pd(t0, t2, 0x20));
+	_mm256_storeu_pd(tk_at_a(base, 1, size, off), _mm256_permute2f128_pd(t1, t3, 0x20));
+	_mm256_storeu_pd(tk_at_a(base, 2, size, off), _mm256_permute2f128_pd(t0, t2, 0x31));
+	_mm256_storeu_pd(tk_at_a(base, 3, size, off), _mm256_permute2f128_pd(t1, t3, 0x31));
 }
 
 /* lane w of a, b to the two doubles at byte off in element w of base */
@@ -226,27 +244,28 @@ static TK_INLINE void tk_put4x2_a(void *base, size_t size, size_t off, T a, T b)
 {
 	__m256d t0 = _mm256_unpacklo_pd((__m256d)a, (__m256d)b); /* a0 b0 a2 b2 */
 	__m256d t1 = _mm256_unpackhi_pd((__m256d)a, (__m256d)b); /* a1 b1 a3 b3 */
-	_mm_storeu_pd(TK_AT(base, 0, size, off), _mm256_castpd256_pd128(t0));
-	_mm_storeu_pd(TK_AT(base, 1, size, off), _mm256_castpd256_pd128(t1));
-	_mm_storeu_pd(TK_AT(base, 2, size, off), _mm256_extractf128_pd(t0, 1));
-	_mm_storeu_pd(TK_AT(base, 3, size, off), _mm256_extractf128_pd(t1, 1));
+	_mm_storeu_pd(tk_at_a(base, 0, size, off), _mm256_castpd256_pd128(t0));
+	_mm_storeu_pd(tk_at_a(base, 1, size, off), _mm256_castpd256_pd128(t1));
+	_mm_storeu_pd(tk_at_a(base, 2, size, off), _mm256_extractf128_pd(t0, 1));
+	_mm_storeu_pd(tk_at_a(base, 3, size, off), _mm256_extractf128_pd(t1, 1));
 }
 
 static TK_INLINE void tire_scatter_a(veh_tire_state *st, veh_tire_output *out, T lat, T lon,
                                      const tire_out_a *to)
 {
-	_Static_assert(sizeof(veh_tire_output) == 11 * sizeof(double) &&
-	                       offsetof(veh_tire_output, fy_n) == 1 * sizeof(double) &&
-	                       offsetof(veh_tire_output, fz_n) == 2 * sizeof(double) &&
-	                       offsetof(veh_tire_output, mz_nm) == 3 * sizeof(double) &&
-	                       offsetof(veh_tire_output, slip_angle_rad) == 4 * sizeof(double) &&
-	                       offsetof(veh_tire_output, slip_ratio) == 5 * sizeof(double) &&
-	                       offsetof(veh_tire_output, slip_angle_eff_rad) == 6 * sizeof(double) &&
-	                       offsetof(veh_tire_output, slip_ratio_eff) == 7 * sizeof(double) &&
-	                       offsetof(veh_tire_output, pneumatic_trail_m) == 8 * sizeof(double) &&
-	                       offsetof(veh_tire_output, residual_torque_nm) == 9 * sizeof(double) &&
-	                       offsetof(veh_tire_output, effective_radius_m) == 10 * sizeof(double),
-	               "veh_tire_output: eleven doubles in this order");
+	_Static_assert(
+	        sizeof(veh_tire_output) == 11 * sizeof(double) &&
+	                offsetof(veh_tire_output, fy_n) == 1 * sizeof(double) &&
+	                offsetof(veh_tire_output, fz_n) == 2 * sizeof(double) &&
+	                offsetof(veh_tire_output, mz_nm) == 3 * sizeof(double) &&
+	                offsetof(veh_tire_output, slip_angle_rad) == 4 * sizeof(double) &&
+	                offsetof(veh_tire_output, slip_ratio) == 5 * sizeof(double) &&
+	                offsetof(veh_tire_output, slip_angle_eff_rad) == 6 * sizeof(double) &&
+	                offsetof(veh_tire_output, slip_ratio_eff) == 7 * sizeof(double) &&
+	                offsetof(veh_tire_output, pneumatic_trail_m) == 8 * sizeof(double) &&
+	                offsetof(veh_tire_output, residual_torque_nm) == 9 * sizeof(double) &&
+	                offsetof(veh_tire_output, effective_radius_m) == 10 * sizeof(double),
+	        "veh_tire_output: eleven doubles in this order");
 	_Static_assert(sizeof(veh_tire_state) == 2 * sizeof(double) &&
 	                       offsetof(veh_tire_state, long_deflection_m) == sizeof(double),
 	               "veh_tire_state: two doubles");
@@ -260,15 +279,14 @@ static TK_INLINE void tire_scatter_a(veh_tire_state *st, veh_tire_output *out, T
 		out[w].effective_radius_m = to->re[w];
 }
 
-        static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st,
-                             const veh_tire_input *in, veh_tire_output *out) TIRE_BATCH_BODY
+static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st, const veh_tire_input *in,
+                     veh_tire_output *out) TIRE_BATCH_BODY
 
         static int road4_a(const veh_tire_pack4 *def, const veh_road *road,
                            const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
-#undef TK_AT
 #pragma GCC pop_options
 #define TIRE_HAVE_AVX2 1
 #endif

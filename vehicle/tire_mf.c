@@ -12,6 +12,8 @@
 #include "tire_math.h"
 
 #define TK_DEF_ARG const veh_tire_def *def
+#define TK_DEF     def
+#define TK_SPEC    0 /* nothing known: the def decides each branch */
 #define PM(f)      (def->mf.f)
 #define PD(f)      (def->f)
 #define TK_IS_MF   (-(long long)(def->model == VEH_TIRE_MF))

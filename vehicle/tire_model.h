@@ -34,7 +34,25 @@
  * keeps K at alpha = 0 and tends to -K alpha as s -> 0 (s = 0 is exact).
  *
  * The step (TKF(tire_step)) is described in tire_linear.c.
+ *
+ * Known lanes: TK_SPEC (a compile-time constant after inlining; 0 in
+ * tire_mf.c) set says every lane is an MF tyre with the friction ellipse,
+ * trail and residual torque on, saturation > 0, both relaxation lengths > 0,
+ * PKY4 0 or 2, PTY1 and PTY2 > 0 and LMUY != 0 (veh_tire_pack4_init tests
+ * it). Those masks are then constants and their branches and selects fold
+ * away: the same operations on the lanes, fewer around them. Calls pass the
+ * def as TK_DEF.
  */
+#if TK_LANES == 1
+#define TK_MTRUE  (-1LL)
+#define TK_MFALSE (0LL)
+#else
+#define TK_MTRUE  ((M){-1, -1, -1, -1})
+#define TK_MFALSE ((M){0, 0, 0, 0})
+#endif
+/* m, or true / false in every lane when TK_SPEC says so */
+#define TK_KNOWN(m)     ((TK_SPEC) ? TK_MTRUE : (m))
+#define TK_KNOWN_NOT(m) ((TK_SPEC) ? TK_MFALSE : (m))
 
 /* The characteristic values of a tyre at one load, camber and road friction. */
 typedef struct TKF(tire_curves) {
@@ -131,7 +149,7 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	T pky4 = TK_SEL(TK_NE(TK_SPLAT(PM(pky4)), 0.0), TK_SPLAT(PM(pky4)), TK_SPLAT(2.0));
 	/* sin(2 atan x) = 2x / (1 + x^2): one division instead of two calls */
 	T xk = fzc / (PM(pky2) * fz0);
-	M two = TK_EQ(pky4, 2.0);
+	M two = TK_KNOWN(TK_EQ(pky4, 2.0));
 	T sk = 2.0 * xk / (1.0 + xk * xk);
 	if (!TK_ALL(two))
 		sk = TK_SEL(two, sk, TKF(tk_sin)(pky4 * TKF(tk_atan)(xk)));
@@ -154,13 +172,13 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	 * veh_tire_def.relaxation_length_m is the value at FNOMIN.
 	 * sin(2 atan x) = 2x / (1 + x^2) with x = Fz / q, q = PTY2 Fz0: the ratio
 	 * to x0 = 1 / PTY2 is Fz (q^2 + Fz0^2) / (Fz0 (q^2 + Fz^2)) */
-	M has_pty = TK_GT(TK_SPLAT(PM(pty1)), 0.0) & TK_GT(TK_SPLAT(PM(pty2)), 0.0);
+	M has_pty = TK_KNOWN(TK_GT(TK_SPLAT(PM(pty1)), 0.0) & TK_GT(TK_SPLAT(PM(pty2)), 0.0));
 	T q = PM(pty2) * fz0;
 	T ss = fzc * (q * q + fz0 * fz0) / (fz0 * (q * q + fzc * fzc));
 	ss = TK_SEL(TK_LT(ss, 1e-3), TK_SPLAT(1e-3), ss);
 	c->sigma_scale = TK_SEL(has_pty, ss, TK_SPLAT(1.0));
 	c->kx_abs = TK_ABS(c->kx);
-	M pos = TK_GT(c->s, 0.0);
+	M pos = TK_KNOWN(TK_GT(c->s, 0.0));
 	c->fy_peak = TK_SEL(pos, c->dy / c->s, TK_SPLAT(INFINITY));
 	c->fx_peak = TK_SEL(pos, c->dx / c->s, TK_SPLAT(INFINITY));
 }
@@ -184,10 +202,10 @@ static TK_INLINE void TKF(lin_curves)(TK_DEF_ARG, T fz, T mu, TKF(tire_curves) *
 /* MF pure-slip Fy (ISO signs), eq. 4.E19. */
 static TK_INLINE T TKF(mf_fy)(TK_DEF_ARG, const TKF(tire_curves) * c, T alpha)
 {
-	T ap = TKF(mf_slip)(def, alpha);
+	T ap = TKF(mf_slip)(TK_DEF, alpha);
 	T ay = ap + c->shy;          /* eq. 4.E20 */
 	T lin = c->ky * ay + c->svy; /* the s -> 0 limit, exactly linear */
-	M s0 = TK_EQ(c->s, 0.0);
+	M s0 = TK_KNOWN_NOT(TK_EQ(c->s, 0.0));
 	if (TK_ALL(s0))
 		return lin;
 	T ey = TKF(tk_cap1)(c->ey * (1.0 - (PM(pey3) + PM(pey4) * c->g) * TKF(tk_sgn)(ay)));
@@ -201,7 +219,7 @@ static TK_INLINE T TKF(mf_fx)(TK_DEF_ARG, const TKF(tire_curves) * c, T kappa)
 {
 	T kx = kappa + c->shx; /* eq. 4.E10 */
 	T lin = c->kx * kx + c->svx;
-	M s0 = TK_EQ(c->s, 0.0);
+	M s0 = TK_KNOWN_NOT(TK_EQ(c->s, 0.0));
 	if (TK_ALL(s0))
 		return lin;
 	T ex = TKF(tk_cap1)(c->ex * (1.0 - PM(pex4) * TKF(tk_sgn)(kx)));
@@ -217,14 +235,15 @@ static TK_INLINE T TKF(mf_mz)(TK_DEF_ARG, const TKF(tire_curves) * c, T alpha, T
 	T fz0 = PM(fnomin_n) * PM(lfzo);
 	T r0 = TK_SPLAT(PD(unloaded_radius_m));
 	T dfz = c->dfz, g = c->g, s = c->s;
-	T ap = TKF(mf_slip)(def, alpha);
+	T ap = TKF(mf_slip)(TK_DEF, alpha);
 	/* cos(alpha), |alpha| <= 90 deg (the kernel; it was 1/sqrt(1 + tan^2)) */
 	T cosa = TKF(tk_cos)(alpha);
-	T lmuy = TK_SEL(TK_NE(TK_SPLAT(PM(lmuy)), 0.0), TK_SPLAT(PM(lmuy)), TK_SPLAT(1.0));
+	T lmuy =
+	        TK_SEL(TK_KNOWN(TK_NE(TK_SPLAT(PM(lmuy)), 0.0)), TK_SPLAT(PM(lmuy)), TK_SPLAT(1.0));
 	T zero = TK_SPLAT(0.0);
 	T t = zero, mzr = zero;
-	M has_t = TK_NE(TK_SPLAT(PD(trail_scale)), 0.0);
-	M has_r = TK_NE(TK_SPLAT(PD(residual_scale)), 0.0);
+	M has_t = TK_KNOWN(TK_NE(TK_SPLAT(PD(trail_scale)), 0.0));
+	M has_r = TK_KNOWN(TK_NE(TK_SPLAT(PD(residual_scale)), 0.0));
 
 	if (TK_ANY(has_t)) {
 		/* Pneumatic trail (eqs. 4.E31-4.E43). */
@@ -288,7 +307,7 @@ static TK_INLINE void TKF(mf_combined)(TK_DEF_ARG, const TKF(tire_curves) * c, T
                                        T fx0, T fy0, T *fx, T *fy, T *svyk_out)
 {
 	T dfz = c->dfz, g = c->g;
-	T ap = TKF(mf_slip)(def, alpha);
+	T ap = TKF(mf_slip)(TK_DEF, alpha);
 
 	/* Fx: G_x_alpha (eqs. 4.E50-4.E57); cos(atan x) = 1/sqrt(1 + x^2) */
 	T bxa = PM(rbx1) * TKF(tk_cos_atan)(PM(rbx2) * kappa) * PM(lxal);
@@ -395,7 +414,7 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 		        zero;
 		return bad;
 	}
-	M is_mf = TK_IS_MF, is_lin = ~is_mf;
+	M is_mf = TK_KNOWN(TK_IS_MF), is_lin = ~is_mf;
 
 	/* 1. load */
 	T kz = TK_SPLAT(PD(vertical_stiffness_n_m)), cz = TK_SPLAT(PD(vertical_damping_n_s_m));
@@ -435,9 +454,9 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 		/* the model's values at this load, camber and friction */
 		TKF(tire_curves) c, cl;
 		if (TK_ANY(is_mf))
-			TKF(mf_curves)(def, fz, in->camber, mu, &c);
+			TKF(mf_curves)(TK_DEF, fz, in->camber, mu, &c);
 		if (TK_ANY(is_lin)) {
-			TKF(lin_curves)(def, fz, mu, &cl);
+			TKF(lin_curves)(TK_DEF, fz, mu, &cl);
 			if (TK_ANY(is_mf))
 				TKF(curves_sel)(is_lin, &cl, &c);
 			else
@@ -458,14 +477,14 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 			            tau * 0.5 * (1.0 + TKF(tk_cos)(CORE_PI * vx_abs / v_fade)),
 			            zero);
 		T lat_n = *lat, lon_n = *lon;
-		M rl = TK_GT(TK_SPLAT(PD(relaxation_length_m)), 0.0);
+		M rl = TK_KNOWN(TK_GT(TK_SPLAT(PD(relaxation_length_m)), 0.0));
 		if (TK_ANY(rl)) {
 			T sig = PD(relaxation_length_m) * c.sigma_scale;
 			T q = TKF(relax_step)(*lat, in->vy, vx_abs, sig, dt);
 			lat_n = TK_SEL(rl, q, lat_n);
 			alpha = TK_SEL(rl, TKF(tk_atan)((q + wd * in->vy) / sig), alpha);
 		}
-		M rk = TK_GT(TK_SPLAT(PD(long_relaxation_length_m)), 0.0);
+		M rk = TK_KNOWN(TK_GT(TK_SPLAT(PD(long_relaxation_length_m)), 0.0));
 		if (TK_ANY(rk)) {
 			T sig = TK_SPLAT(PD(long_relaxation_length_m));
 			T q = TKF(relax_step)(*lon, vsx, vx_abs, sig, dt);
@@ -478,8 +497,8 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 		M fin_y = TK_GT(c.fy_peak, 0.0) & TK_FINITE(c.fy_peak);
 		T px = TK_SEL(fin_x, c.kx_abs * kappa / c.fx_peak, zero);
 		T py = TK_SEL(fin_y, c.ky_abs * alpha / c.fy_peak, zero);
-		M pure = TK_EQ(px, 0.0) | TK_EQ(py, 0.0) | TK_EQ(c.s, 0.0);
-		M cmf = ~pure & is_mf & TK_COMB_MF;
+		M pure = TK_EQ(px, 0.0) | TK_EQ(py, 0.0) | TK_KNOWN_NOT(TK_EQ(c.s, 0.0));
+		M cmf = ~pure & is_mf & TK_KNOWN_NOT(TK_COMB_MF);
 		M ell = ~pure & ~cmf;
 		T a_eq = alpha, k_arg = kappa, wx = TK_SPLAT(1.0), wy = wx;
 		T half_pi = TK_SPLAT(0.5 * CORE_PI);
@@ -505,8 +524,8 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 		 * equivalent slips of the ellipse */
 		T fx0 = zero, fy0 = zero;
 		if (TK_ANY(is_mf)) {
-			fx0 = TKF(mf_fx)(def, &c, k_arg);
-			fy0 = TKF(mf_fy)(def, &c, a_eq);
+			fx0 = TKF(mf_fx)(TK_DEF, &c, k_arg);
+			fy0 = TKF(mf_fy)(TK_DEF, &c, a_eq);
 		}
 		if (TK_ANY(is_lin)) {
 			T lx = TKF(lin_sat)(c.kx_abs, k_arg, c.fx_peak, c.s);
@@ -538,7 +557,7 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 		if (TK_ANY(cmf)) {
 			/* MF weighting functions (Pacejka 2006 eqs. 4.E50-4.E67) */
 			T fxc, fyc, svyk;
-			TKF(mf_combined)(def, &c, alpha, kappa, fx0, fy0, &fxc, &fyc, &svyk);
+			TKF(mf_combined)(TK_DEF, &c, alpha, kappa, fx0, fy0, &fxc, &fyc, &svyk);
 			fx = TK_SEL(cmf, fxc, fx);
 			fy = TK_SEL(cmf, fyc, fy);
 			fy_mz = TK_SEL(cmf, fyc - svyk,
@@ -549,13 +568,13 @@ static TK_INLINE M TKF(tire_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tire_in)
 			ae = TK_SEL(TK_GT(TK_ABS(ae), 0.5 * CORE_PI), TK_COPYSIGN(half_pi, alpha),
 			            ae);
 			a_eq = TK_SEL(cmf, ae, a_eq);
-			fx_arm = TK_SEL(cmf, TKF(mf_fx_arm)(def, &c, fyc), fx_arm);
+			fx_arm = TK_SEL(cmf, TKF(mf_fx_arm)(TK_DEF, &c, fyc), fx_arm);
 		}
 
 		/* 5. aligning moment */
 		T t = zero, mzr = zero, mz = zero;
 		if (TK_ANY(is_mf))
-			mz = TKF(mf_mz)(def, &c, a_eq, fy_mz, &t, &mzr);
+			mz = TKF(mf_mz)(TK_DEF, &c, a_eq, fy_mz, &t, &mzr);
 		if (TK_ANY(is_lin)) {
 			M lt = is_lin & TK_NE(TK_SPLAT(PD(trail_scale)), 0.0);
 			T tl = TK_SPLAT(PD(linear_trail_m) * PD(trail_scale));
@@ -661,10 +680,15 @@ static TK_INLINE M TKF(tire_road_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tir
 	ti.dt = w->dt;
 	for (int i = 0; i < 3; i++)
 		point[i] = c[i] - h * n[i];
-	M bad = TKF(tire_step)(def, lat, lon, &ti, out);
+	M bad = TKF(tire_step)(TK_DEF, lat, lon, &ti, out);
 	for (int i = 0; i < 3; i++) {
 		f[i] = out->fx * x[i] + out->fy * y[i] + out->fz * n[i];
 		m[i] = out->mz * n[i];
 	}
 	return bad;
 }
+
+#undef TK_MTRUE
+#undef TK_MFALSE
+#undef TK_KNOWN
+#undef TK_KNOWN_NOT
