@@ -128,39 +128,29 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
  * step, the states, outputs and world forces back */
 #define TIRE_ROAD_BODY                                                                             \
 	{                                                                                          \
-		TKF(tire_wheel) tw;                                                                \
-		for (int i = 0; i < 3; i++) {                                                      \
-			tw.c[i] = TKF(tk_load)(wl->centre_m[i]);                                   \
-			tw.v[i] = TKF(tk_load)(wl->centre_vel_m_s[i]);                             \
-			tw.a[i] = TKF(tk_load)(wl->spin_axis[i]);                                  \
-		}                                                                                  \
-		tw.omega = TKF(tk_load)(wl->spin_rad_s);                                           \
-		tw.dt = TK_SPLAT(wl->dt_s);                                                        \
-		if (veh_road_is_flat(road)) {                                                      \
-			tw.h_road = TK_SPLAT(0.0);                                                 \
-			tw.n[0] = tw.n[1] = TK_SPLAT(0.0);                                         \
-			tw.n[2] = TK_SPLAT(1.0);                                                   \
-			tw.mu = TK_SPLAT(road->mu);                                                \
-		} else {                                                                           \
-			for (int w = 0; w < 4; w++) {                                              \
-				veh_road_point rp;                                                 \
-				veh_road_query(road, wl->centre_m[0][w], wl->centre_m[1][w], &rp); \
-				tw.h_road[w] = rp.height_m;                                        \
-				for (int i = 0; i < 3; i++)                                        \
-					tw.n[i][w] = rp.normal[i];                                 \
-				tw.mu[w] = rp.mu;                                                  \
-			}                                                                          \
-		}                                                                                  \
 		TKF(tire_out) to;                                                                  \
 		T lat = {st[0].lat_deflection_m, st[1].lat_deflection_m, st[2].lat_deflection_m,   \
 		         st[3].lat_deflection_m};                                                  \
 		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
 		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
 		T f[3], m[3], pt[3];                                                               \
-		/* the .tir cars' tyres: the known lanes' build (tire_model.h) */                  \
-		M bad = def->all_mf_ellipse                                                        \
-		                ? TKF(tire_road_step)(def, 1, &lat, &lon, &tw, &to, f, m, pt)      \
-		                : TKF(tire_road_step)(def, 0, &lat, &lon, &tw, &to, f, m, pt);     \
+		M bad;                                                                             \
+		if (veh_road_is_flat(road) && def->all_mf_ellipse) {                               \
+			/* the .tir cars on the flat road: the known lanes' build                  \
+			 * (tire_model.h) with the road's plane as constants */                    \
+			TKF(tire_wheel) tw;                                                        \
+			TKF(tire_wheel_in)(wl, &tw);                                               \
+			tw.h_road = TK_SPLAT(0.0);                                                 \
+			tw.n[0] = tw.n[1] = TK_SPLAT(0.0);                                         \
+			tw.n[2] = TK_SPLAT(1.0);                                                   \
+			tw.mu = TK_SPLAT(road->mu);                                                \
+			bad = TKF(tire_road_step)(def, 1, &lat, &lon, &tw, &to, f, m, pt);         \
+		} else {                                                                           \
+			TKF(tire_wheel) tw;                                                        \
+			TKF(tire_wheel_in)(wl, &tw);                                               \
+			TKF(tire_wheel_road)(road, wl, &tw);                                       \
+			bad = TKF(tire_road_step)(def, 0, &lat, &lon, &tw, &to, f, m, pt);         \
+		}                                                                                  \
 		TIRE_BATCH_SCATTER                                                                 \
 		for (int w = 0; w < 4; w++)                                                        \
 			for (int i = 0; i < 3; i++) {                                              \
@@ -171,11 +161,51 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 		return TKF(tk_movemask)(bad);                                                      \
 	}
 
+/* the wheels' kinematics into lanes */
+#define TIRE_WHEEL_IN_BODY                                                                         \
+	{                                                                                          \
+		for (int i = 0; i < 3; i++) {                                                      \
+			tw->c[i] = TKF(tk_load)(wl->centre_m[i]);                                  \
+			tw->v[i] = TKF(tk_load)(wl->centre_vel_m_s[i]);                            \
+			tw->a[i] = TKF(tk_load)(wl->spin_axis[i]);                                 \
+		}                                                                                  \
+		tw->omega = TKF(tk_load)(wl->spin_rad_s);                                          \
+		tw->dt = TK_SPLAT(wl->dt_s);                                                       \
+	}
+
+/* the road under each wheel (flat: no query) */
+#define TIRE_WHEEL_ROAD_BODY                                                                       \
+	{                                                                                          \
+		if (veh_road_is_flat(road)) {                                                      \
+			tw->h_road = TK_SPLAT(0.0);                                                \
+			tw->n[0] = tw->n[1] = TK_SPLAT(0.0);                                       \
+			tw->n[2] = TK_SPLAT(1.0);                                                  \
+			tw->mu = TK_SPLAT(road->mu);                                               \
+			return;                                                                    \
+		}                                                                                  \
+		for (int w = 0; w < 4; w++) {                                                      \
+			veh_road_point rp;                                                         \
+			veh_road_query(road, wl->centre_m[0][w], wl->centre_m[1][w], &rp);         \
+			tw->h_road[w] = rp.height_m;                                               \
+			for (int i = 0; i < 3; i++)                                                \
+				tw->n[i][w] = rp.normal[i];                                        \
+			tw->mu[w] = rp.mu;                                                         \
+		}                                                                                  \
+	}
+
+#define TIRE_WHEEL_FUNCS                                                                           \
+	static TK_INLINE void TKF(tire_wheel_in)(const veh_tire_wheels4 *wl, TKF(tire_wheel) * tw) \
+	        TIRE_WHEEL_IN_BODY static TK_INLINE void                                           \
+	        TKF(tire_wheel_road)(const veh_road *road, const veh_tire_wheels4 *wl,             \
+	                             TKF(tire_wheel) * tw) TIRE_WHEEL_ROAD_BODY
+
 #define TK_LANES  4
 #define TK_SUFFIX _v
 #include "tire_lanes.h"
 #include "tire_math.h"
 #include "tire_model.h"
+
+TIRE_WHEEL_FUNCS
 
 /* the portable build: lane by lane */
 static TK_INLINE void tire_scatter_v(veh_tire_state *st, veh_tire_output *out, T lat, T lon,
@@ -217,6 +247,8 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
 #include "tire_lanes.h"
 #include "tire_math.h"
 #include "tire_model.h"
+
+        TIRE_WHEEL_FUNCS
 
         /* The AVX2 build: the outputs' columns transposed into the tyres' rows, four
          * fields a store (veh_tire_output is eleven doubles: fx fy fz mz, the four
