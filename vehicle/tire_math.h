@@ -34,33 +34,53 @@
  *                 1 beyond |x| > 20 (tanh 20 = 1 - 8e-18 rounds to 1).
  */
 
-static const double TKF(tk_atan_p)[11] = {
-        -0.3333333333333333015966,  0.1999999999999552067782,   -0.1428571428466654292249,
-        0.1111111101525636172749,   -0.09090904578123901890479, 0.07692183190826086563693,
-        -0.06664511447381948000098, 0.05858148912802209881646,  -0.05085449737940259861323,
-        0.03923165829558719130283,  -0.0191768871190622589893,
-};
+/* the coefficients, once (this file is included once per lane count) */
+#ifndef TK_ATAN_P
+/* clang-format off */
+#define TK_ATAN_P(X) \
+	X(-0.3333333333333333015966) X(0.1999999999999552067782) X(-0.1428571428466654292249) \
+	X(0.1111111101525636172749) X(-0.09090904578123901890479) X(0.07692183190826086563693) \
+	X(-0.06664511447381948000098) X(0.05858148912802209881646) X(-0.05085449737940259861323) \
+	X(0.03923165829558719130283) X(-0.0191768871190622589893)
+#define TK_SIN_P(X) \
+	X(-0.1666666666666666462354) X(0.008333333333330948485545) X(-0.0001984126983675857432297) \
+	X(0.000002755731610255244011882) X(-2.505113184500362441675e-8) X(1.591812929486660866682e-10)
+#define TK_COS_P(X) \
+	X(0.04166666666666666538875) X(-0.001388888888888739723669) X(0.00002480158729876568792727) \
+	X(-2.755731727172979288199e-7) X(2.087614626840319789335e-9) X(-1.138263242552171800541e-11)
+#define TK_EXPM1_P(X) \
+	X(0.1666666666666666666667) X(0.04166666666666666975162) X(0.008333333333333333538964) \
+	X(0.001388888888888375229801) X(0.0001984126984126641742024) X(0.00002480158732553377856218) \
+	X(0.000002755731923994779182356) X(2.755727366082246568147e-7) X(2.50520780141351582406e-8) \
+	X(2.09146795956177351131e-9) X(1.608432296998589109539e-10)
+/* clang-format on */
+#endif
 
-static const double TKF(tk_sin_p)[6] = {
-        -0.1666666666666666462354,     0.008333333333330948485545,  -0.0001984126983675857432297,
-        0.000002755731610255244011882, -2.505113184500362441675e-8, 1.591812929486660866682e-10,
-};
+/* The tables hold each coefficient as a lane value (four copies for four
+ * lanes) and the kernels read them through a pointer the compiler cannot
+ * see through (TKF(tk_table)): a memory operand at each use. Otherwise GCC
+ * broadcasts each constant once for the whole tyre step, spills it to the
+ * stack and reloads it there: two instructions for none. Same values. */
+#undef TK_LANE_CONST
+#if TK_LANES == 1
+#define TK_LANE_CONST(c) c,
+#else
+#define TK_LANE_CONST(c) {c, c, c, c},
+#endif
+static const T TKF(tk_atan_p)[11] = {TK_ATAN_P(TK_LANE_CONST)};
+static const T TKF(tk_sin_p)[6] = {TK_SIN_P(TK_LANE_CONST)};
+static const T TKF(tk_cos_p)[6] = {TK_COS_P(TK_LANE_CONST)};
+static const T TKF(tk_expm1_p)[11] = {TK_EXPM1_P(TK_LANE_CONST)};
 
-static const double TKF(tk_cos_p)[6] = {
-        0.04166666666666666538875,   -0.001388888888888739723669, 0.00002480158729876568792727,
-        -2.755731727172979288199e-7, 2.087614626840319789335e-9,  -1.138263242552171800541e-11,
-};
-
-static const double TKF(tk_expm1_p)[11] = {
-        0.1666666666666666666667,      0.04166666666666666975162,   0.008333333333333333538964,
-        0.001388888888888375229801,    0.0001984126984126641742024, 0.00002480158732553377856218,
-        0.000002755731923994779182356, 2.755727366082246568147e-7,  2.50520780141351582406e-8,
-        2.09146795956177351131e-9,     1.608432296998589109539e-10,
-};
+static TK_INLINE const T *TKF(tk_table)(const T *p)
+{
+	__asm__ volatile("" : "+r"(p));
+	return p;
+}
 
 static TK_INLINE T TKF(tk_atan)(T x)
 {
-	const double *p = TKF(tk_atan_p);
+	const T *p = TKF(tk_table)(TKF(tk_atan_p));
 	T ax = TK_ABS(x);
 	M mid = TK_GT(ax, 0.41421356237309504880); /* tan(pi / 8) */
 	/* no lane reduced (the tyre's usual case): t = ax / 1 = ax, and the
@@ -96,7 +116,7 @@ static TK_INLINE T TKF(tk_atan)(T x)
 /* sin r, cos r on the reduced interval |r| <= pi/4 */
 static TK_INLINE void TKF(tk_sincos_r)(T r, T *s, T *c)
 {
-	const double *sp = TKF(tk_sin_p), *cp = TKF(tk_cos_p);
+	const T *sp = TKF(tk_table)(TKF(tk_sin_p)), *cp = TKF(tk_table)(TKF(tk_cos_p));
 	T z = r * r;
 	T z2 = z * z, z4 = z2 * z2;
 	/* S(z), C(z) by Estrin's scheme */
@@ -176,7 +196,7 @@ static TK_INLINE T TKF(tk_cos)(T x)
 /* E(r) of expm1 r = r + r^2/2 + r^3 E(r), |r| <= ln2/2 */
 static TK_INLINE T TKF(tk_expm1_r)(T r)
 {
-	const double *p = TKF(tk_expm1_p);
+	const T *p = TKF(tk_table)(TKF(tk_expm1_p));
 	/* E(r) by Estrin's scheme */
 	T r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
 	T a0 = p[0] + p[1] * r, a1 = p[2] + p[3] * r, a2 = p[4] + p[5] * r;
