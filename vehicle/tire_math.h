@@ -36,6 +36,9 @@
 
 /* the coefficients, once (this file is included once per lane count) */
 #ifndef TK_ATAN_P
+/* x + 1.5 * 2^52 - 1.5 * 2^52: x rounded to the nearest integer (|x| < 2^51) */
+#define TK_ROUND_SHIFTER 6755399441055744.0
+
 /* clang-format off */
 #define TK_ATAN_P(X) \
 	X(-0.3333333333333333015966) X(0.1999999999999552067782) X(-0.1428571428466654292249) \
@@ -71,6 +74,20 @@ static const T TKF(tk_atan_p)[11] = {TK_ATAN_P(TK_LANE_CONST)};
 static const T TKF(tk_sin_p)[6] = {TK_SIN_P(TK_LANE_CONST)};
 static const T TKF(tk_cos_p)[6] = {TK_COS_P(TK_LANE_CONST)};
 static const T TKF(tk_expm1_p)[11] = {TK_EXPM1_P(TK_LANE_CONST)};
+/* clang-format off */
+/* atan's reduction: tan(3 pi / 8), pi/2 and pi/4 as hi + lo (hi, hi, lo, lo) */
+static const T TKF(tk_atan_k)[5] = {
+	TK_LANE_CONST(2.41421356237309504880) TK_LANE_CONST(1.5707963267948966)
+	TK_LANE_CONST(0.78539816339744828) TK_LANE_CONST(6.123233995736766e-17)
+	TK_LANE_CONST(3.061616997868383e-17)
+};
+/* sincos's reduction: 2/pi, the shifter, pi/2 in three parts */
+static const T TKF(tk_sincos_k)[5] = {
+	TK_LANE_CONST(0.63661977236758134308) TK_LANE_CONST(TK_ROUND_SHIFTER)
+	TK_LANE_CONST(1.5707963267341256) TK_LANE_CONST(6.077100506303966e-11)
+	TK_LANE_CONST(2.0222662487959506e-21)
+};
+/* clang-format on */
 
 static TK_INLINE const T *TKF(tk_table)(const T *p)
 {
@@ -88,16 +105,15 @@ static TK_INLINE T TKF(tk_atan)(T x)
 	int red = TK_ANY(mid);
 	T t = ax, base_hi = ax, base_lo = ax;
 	if (red) {
-		M big = TK_GT(ax, 2.41421356237309504880); /* tan(3 pi / 8) */
+		const T *k = TKF(tk_table)(TKF(tk_atan_k));
+		M big = TK_GT(ax, k[0]); /* tan(3 pi / 8) */
 		mid = mid & ~big;
 		T num = TK_SEL(big, TK_SPLAT(-1.0), TK_SEL(mid, ax - 1.0, ax));
 		T den = TK_SEL(big, ax, TK_SEL(mid, ax + 1.0, TK_SPLAT(1.0)));
 		t = num / den;
 		/* pi/2 and pi/4 as hi + lo */
-		base_hi = TK_SEL(big, TK_SPLAT(1.5707963267948966),
-		                 TK_SEL(mid, TK_SPLAT(0.78539816339744828), TK_SPLAT(0.0)));
-		base_lo = TK_SEL(big, TK_SPLAT(6.123233995736766e-17),
-		                 TK_SEL(mid, TK_SPLAT(3.061616997868383e-17), TK_SPLAT(0.0)));
+		base_hi = TK_SEL(big, k[1], TK_SEL(mid, k[2], TK_SPLAT(0.0)));
+		base_lo = TK_SEL(big, k[3], TK_SEL(mid, k[4], TK_SPLAT(0.0)));
 	}
 	/* P(z) by Estrin's scheme (a shorter dependency chain than Horner's) */
 	T z = t * t;
@@ -109,9 +125,6 @@ static TK_INLINE T TKF(tk_atan)(T x)
 	T y = red ? base_hi + (t + (t * z * q + base_lo)) : t + t * z * q;
 	return TK_COPYSIGN(y, x);
 }
-
-/* x + 1.5 * 2^52 - 1.5 * 2^52: x rounded to the nearest integer (|x| < 2^51) */
-#define TK_ROUND_SHIFTER 6755399441055744.0
 
 /* sin r, cos r on the reduced interval |r| <= pi/4 */
 static TK_INLINE void TKF(tk_sincos_r)(T r, T *s, T *c)
@@ -128,13 +141,14 @@ static TK_INLINE void TKF(tk_sincos_r)(T r, T *s, T *c)
 
 static TK_INLINE void TKF(tk_sincos_poly)(T x, T *s, T *c)
 {
-	T kd = (x * 0.63661977236758134308 + TK_ROUND_SHIFTER) - TK_ROUND_SHIFTER; /* x 2/pi */
-	M k = TK_BITS(kd + TK_ROUND_SHIFTER);                                      /* low bits: k */
+	const T *kc = TKF(tk_table)(TKF(tk_sincos_k));
+	T kd = (x * kc[0] + kc[1]) - kc[1]; /* x 2/pi, rounded (TK_ROUND_SHIFTER) */
+	M k = TK_BITS(kd + kc[1]);          /* low bits: k */
 	/* pi/2 = 1.5707963267341256 + 6.077100506303966e-11 (33 bits each: k times
 	 * them exact) + 2.0222662487959506e-21 */
-	T r = x - kd * 1.5707963267341256;
-	r = r - kd * 6.077100506303966e-11;
-	r = r - kd * 2.0222662487959506e-21;
+	T r = x - kd * kc[2];
+	r = r - kd * kc[3];
+	r = r - kd * kc[4];
 	T sr, cr;
 	TKF(tk_sincos_r)(r, &sr, &cr);
 	M odd = -(k & 1);               /* quadrants 1, 3: swap */
