@@ -13,6 +13,8 @@
  *    every sample recorded into the trace; min / median / max wall time over
  *    REPEATS runs and the factor faster than real time. Writing the CSV is
  *    timed apart.
+ *    The same run without recording, alternating with recording (min CPU
+ *    time of 3 x REPEATS each): what keeping the 49 channels costs.
  * 3. The phases of that run on their own, over 20 x REPEATS repetitions:
  *    reading the vehicle file (veh_def_load), building the vehicle
  *    (veh_create, massless), and the run (veh_run: build + steps + trace).
@@ -111,6 +113,37 @@ static int step_bench(const veh_def *d, veh_engine eng, int parts, double *media
 
 /* 3: each phase of the end-to-end run timed alone (CPU 0 or not, the
  * minimum is the figure that compares) */
+/* The 10 s weave with and without the trace in memory, alternating; the
+ * smallest CPU time of each. */
+static int trace_cost(const char *path, int reps)
+{
+	double best[2] = {1e300, 1e300};
+	core_err e = {0};
+	for (int k = 0; k < 2 * reps; k++) {
+		const int rec = k & 1;
+		double c0 = cpu_s();
+		veh_def dd;
+		if (veh_def_load(path, &dd, &e))
+			return printf("%s\n", e.msg), 1;
+		veh_run_def rd = veh_run_default_def();
+		rd.maneuver.duration_s = 10.0;
+		rd.record = rec;
+		veh_maneuver_def_for_vehicle(&dd, &rd.maneuver);
+		tr_trace *t = NULL;
+		veh_run_result res;
+		if (veh_run(&dd, &rd, rec ? &t : NULL, &res, &e))
+			return printf("run: %s\n", e.msg), 1;
+		double c = cpu_s() - c0;
+		if (c < best[rec])
+			best[rec] = c;
+		tr_destroy(t);
+	}
+	printf("  the same without recording: CPU min %.1f ms (with the trace %.1f ms: %.1f ms "
+	       "for the 49 channels)\n",
+	       1e3 * best[0], 1e3 * best[1], 1e3 * (best[1] - best[0]));
+	return 0;
+}
+
 static int phase_bench(const char *path, int reps)
 {
 	double *tl = malloc((size_t)reps * sizeof(double));
@@ -225,6 +258,8 @@ int main(int argc, char **argv)
 	       "wall time is longer when the 2 cores are shared)\n",
 	       1e3 * u.min, 1e3 * u.median, 10.0 / u.median);
 	printf("  writing its CSV (49 channels x 10001 rows): median %.1f ms\n", 1e3 * c.median);
+	if (trace_cost(path, 3 * reps))
+		return 1;
 	free(wall);
 	free(csv);
 	free(cpu);
