@@ -1072,10 +1072,10 @@ static double k_atan2(double y, double x)
 	if (x > 0.0)
 		return veh_tire_k_atan(y / x);
 	if (x < 0.0)
-		return y >= 0.0 ? veh_tire_k_atan(y / x) + CORE_PI : veh_tire_k_atan(y / x) - CORE_PI;
+		return y >= 0.0 ? veh_tire_k_atan(y / x) + CORE_PI
+		                : veh_tire_k_atan(y / x) - CORE_PI;
 	return atan2(y, x); /* on the axis, and NaN */
 }
-
 
 /* sin -> (sin, cos) for asin as atan2, clamped to [-1, 1] (a NaN stays NaN) */
 static void asin_args(double x, double *y, double *c)
@@ -1297,32 +1297,56 @@ void veh_mb_chassis(const veh_mb *mb, veh_mb_chassis_state *o)
 	chassis_read(&s, o);
 }
 
-void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[4])
+/* The chassis' part of the read-back: its state into s and o; chassis_read's
+ * values vx, vy and the yaw rate in chassis axes (R^T v, R^T w), and the
+ * atan2 arguments of the z-y-x angles and the sideslip in lanes 0-3 of y and
+ * x (their atan2 go with the wheels' four steer angles, in one call of eight
+ * lanes). */
+static inline __attribute__((always_inline)) void read_back_chassis(const veh_mb *mb,
+                                                                    veh_mb_step_read *o,
+                                                                    eng_body_state *s, double y[8],
+                                                                    double x[8])
 {
-	eng_body_state s;
-	eng_body_get_state(mb->w, mb->chassis, &s);
-	memcpy(o->pos_m, s.pos_m, sizeof o->pos_m);
-	memcpy(o->rot, s.rot, sizeof o->rot);
-	memcpy(o->vel_m_s, s.vel_m_s, sizeof o->vel_m_s);
-	const double(*R)[3] = (const double(*)[3])s.rot;
-	const double *v = s.vel_m_s, *om = s.omega_rad_s;
-	/* chassis_read's values: vx, vy and the yaw rate in chassis axes (R^T v,
-	 * R^T w), the z-y-x angles and the sideslip; their four atan2 with the
-	 * wheels' four steer angles, in one call of eight lanes */
+	eng_body_get_state(mb->w, mb->chassis, s);
+	memcpy(o->pos_m, s->pos_m, sizeof o->pos_m);
+	memcpy(o->rot, s->rot, sizeof o->rot);
+	memcpy(o->vel_m_s, s->vel_m_s, sizeof o->vel_m_s);
+	const double(*R)[3] = (const double(*)[3])s->rot;
+	const double *v = s->vel_m_s, *om = s->omega_rad_s;
 	const double vx = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2];
 	const double vy = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2];
 	o->vx_m_s = vx;
 	o->vy_m_s = vy;
 	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
-	double y[8] = {R[1][0], 0.0, R[2][1], vy};
-	double x[8] = {R[0][0], 0.0, R[2][2], fabs(vx)}, a[8];
+	y[0] = R[1][0];
+	y[1] = 0.0;
+	y[2] = R[2][1];
+	y[3] = vy;
+	x[0] = R[0][0];
+	x[1] = 0.0;
+	x[2] = R[2][2];
+	x[3] = fabs(vx);
 	asin_args(-R[2][0], &y[1], &x[1]);
-	wheels_read(mb, &s, ws, y + 4, x + 4, 0);
-	veh_k_atan2_8(y, x, a);
+}
+
+/* the chassis' angles and sideslip from lanes 0-3 of read_back_chassis' atan2 */
+static inline __attribute__((always_inline)) void read_back_angles(veh_mb_step_read *o,
+                                                                   const double a[8])
+{
 	o->yaw_rad = a[0];
 	o->pitch_rad = a[1];
 	o->roll_rad = a[2];
-	o->sideslip_rad = fabs(vx) > 0.5 ? a[3] : 0.0;
+	o->sideslip_rad = fabs(o->vx_m_s) > 0.5 ? a[3] : 0.0;
+}
+
+void veh_mb_read_back(const veh_mb *mb, veh_mb_step_read *o, veh_wheel_state ws[4])
+{
+	eng_body_state s;
+	double y[8], x[8], a[8];
+	read_back_chassis(mb, o, &s, y, x);
+	wheels_read(mb, &s, ws, y + 4, x + 4, 0);
+	veh_k_atan2_8(y, x, a);
+	read_back_angles(o, a);
 	for (int w = 0; w < 4; w++)
 		ws[w].steer_rad = a[4 + w];
 	o->rack_force_n = rack_force(mb, &s);
@@ -1394,30 +1418,15 @@ void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wh
                        veh_mb_wheels4 *x)
 {
 	eng_body_state s;
-	eng_body_get_state(mb->w, mb->chassis, &s);
-	memcpy(o->pos_m, s.pos_m, sizeof o->pos_m);
-	memcpy(o->rot, s.rot, sizeof o->rot);
-	memcpy(o->vel_m_s, s.vel_m_s, sizeof o->vel_m_s);
+	double y[8], xs[8], ang[8];
+	read_back_chassis(mb, o, &s, y, xs);
 	const double(*R)[3] = (const double(*)[3])s.rot;
-	const double *v = s.vel_m_s, *om = s.omega_rad_s;
-	const double vx = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2];
-	const double vy = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2];
-	o->vx_m_s = vx;
-	o->vy_m_s = vy;
-	o->yaw_rate_rad_s = R[0][2] * om[0] + R[1][2] * om[1] + R[2][2] * om[2];
 	eng_rotor_get_states4(mb->w, mb->rotor, wl->centre_m, wl->centre_vel_m_s, wl->spin_axis,
 	                      wl->spin_rad_s, x->spin_angle_rad);
-	/* the chassis' angles and sideslip in lanes 0-3 (chassis_read), the
-	 * steer angles in lanes 4-7 */
-	double y[8] = {R[1][0], 0.0, R[2][1], vy};
-	double xs[8] = {R[0][0], 0.0, R[2][2], fabs(vx)}, ang[8];
-	asin_args(-R[2][0], &y[1], &xs[1]);
+	/* the steer angles in lanes 4-7 */
 	wheels4_lanes(R, s.pos_m, mb->wc_z, wl, x, y + 4, xs + 4);
 	veh_k_atan2_8(y, xs, ang);
-	o->yaw_rad = ang[0];
-	o->pitch_rad = ang[1];
-	o->roll_rad = ang[2];
-	o->sideslip_rad = fabs(vx) > 0.5 ? ang[3] : 0.0;
+	read_back_angles(o, ang);
 	memcpy(x->steer_rad, ang + 4, sizeof x->steer_rad);
 	o->rack_force_n = rack_force(mb, &s);
 }
