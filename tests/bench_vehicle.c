@@ -113,26 +113,36 @@ static int step_bench(const veh_def *d, veh_engine eng, int parts, double *media
 
 /* 3: each phase of the end-to-end run timed alone (CPU 0 or not, the
  * minimum is the figure that compares) */
+/* The 10 s weave on the massless engine from the vehicle file, recorded into
+ * *t when record (the caller destroys it); nonzero after printing why. */
+static int run_weave(const char *path, int record, tr_trace **t)
+{
+	core_err e = {0};
+	veh_def dd;
+	if (veh_def_load(path, &dd, &e))
+		return printf("%s\n", e.msg), 1;
+	veh_run_def rd = veh_run_default_def();
+	rd.maneuver.duration_s = 10.0;
+	rd.record = record;
+	veh_maneuver_def_for_vehicle(&dd, &rd.maneuver);
+	veh_run_result res;
+	*t = NULL;
+	if (veh_run(&dd, &rd, record ? t : NULL, &res, &e))
+		return printf("run: %s\n", e.msg), 1;
+	return 0;
+}
+
 /* The 10 s weave with and without the trace in memory, alternating; the
  * smallest CPU time of each. */
 static int trace_cost(const char *path, int reps)
 {
 	double best[2] = {1e300, 1e300};
-	core_err e = {0};
 	for (int k = 0; k < 2 * reps; k++) {
 		const int rec = k & 1;
 		double c0 = cpu_s();
-		veh_def dd;
-		if (veh_def_load(path, &dd, &e))
-			return printf("%s\n", e.msg), 1;
-		veh_run_def rd = veh_run_default_def();
-		rd.maneuver.duration_s = 10.0;
-		rd.record = rec;
-		veh_maneuver_def_for_vehicle(&dd, &rd.maneuver);
-		tr_trace *t = NULL;
-		veh_run_result res;
-		if (veh_run(&dd, &rd, rec ? &t : NULL, &res, &e))
-			return printf("run: %s\n", e.msg), 1;
+		tr_trace *t;
+		if (run_weave(path, rec, &t))
+			return 1;
 		double c = cpu_s() - c0;
 		if (c < best[rec])
 			best[rec] = c;
@@ -226,16 +236,9 @@ int main(int argc, char **argv)
 	for (int r = 0; r < reps; r++) {
 		long long t0 = core_now_ns();
 		double c0 = cpu_s();
-		veh_def dd;
-		if (veh_def_load(path, &dd, &e))
-			return printf("%s\n", e.msg), 1;
-		veh_run_def rd = veh_run_default_def();
-		rd.maneuver.duration_s = 10.0;
-		veh_maneuver_def_for_vehicle(&dd, &rd.maneuver);
-		tr_trace *t = NULL;
-		veh_run_result res;
-		if (veh_run(&dd, &rd, &t, &res, &e))
-			return printf("run: %s\n", e.msg), 1;
+		tr_trace *t;
+		if (run_weave(path, 1, &t))
+			return 1;
 		long long t1 = core_now_ns();
 		cpu[r] = cpu_s() - c0;
 		char out[700];
