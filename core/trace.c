@@ -2,13 +2,21 @@
 #include "trace.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 tr_trace *tr_create(void)
 {
-	return calloc(1, sizeof(tr_trace));
+	tr_trace *t = aligned_alloc(_Alignof(tr_trace), sizeof(tr_trace)); /* the stage's lines */
+	if (t)
+		memset(t, 0, sizeof *t);
+	return t;
 }
 
 void tr_destroy(tr_trace *t)
@@ -26,24 +34,37 @@ void tr_destroy(tr_trace *t)
  * pages where the kernel offers them: on this project's machines a 4 KiB
  * page costs some 10-50 us to fault in the first time (a virtual machine),
  * so a 10 s run's 4 MB of trace took ~1000 faults; in 2 MiB pages it takes
- * two. Contents are uninitialised, as malloc's. */
+ * two. Contents are uninitialised, as malloc's; the start is on a cache
+ * line, for tr_flush's whole-line stores. */
 #define TR_HUGE ((size_t)2 << 20)
+#define TR_LINE 64
 static double *values_alloc(size_t n)
 {
 	size_t bytes = n * sizeof(double);
 	if (n && bytes / n != sizeof(double))
 		return NULL;
+	size_t align = TR_LINE;
 #ifdef MADV_HUGEPAGE
 	if (bytes >= TR_HUGE) {
-		void *p = NULL;
+		align = TR_HUGE;
 		bytes = (bytes + TR_HUGE - 1) / TR_HUGE * TR_HUGE;
-		if (posix_memalign(&p, TR_HUGE, bytes))
-			return NULL;
-		(void)madvise(p, bytes, MADV_HUGEPAGE); /* advice: fine if refused */
-		return p;
 	}
 #endif
-	return malloc(bytes ? bytes : sizeof(double));
+	void *p = NULL;
+	if (posix_memalign(&p, align, bytes ? bytes : sizeof(double)))
+		return NULL;
+#ifdef MADV_HUGEPAGE
+	if (align == TR_HUGE)
+		(void)madvise(p, bytes, MADV_HUGEPAGE); /* advice: fine if refused */
+#endif
+	return p;
+}
+
+/* A column's length in the block: whole cache lines, so that every
+ * column starts on one (tr_flush). */
+static size_t stride_of(size_t n_samples)
+{
+	return (n_samples + TR_STAGE - 1) / TR_STAGE * TR_STAGE;
 }
 
 static int name_ok(const char *s)
@@ -77,6 +98,8 @@ int tr_add_channel(tr_trace *t, const char *quantity, const char *unit, core_err
 	if (t->n_channels >= TR_MAX_CHANNELS)
 		return core_errorf(e, CORE_ERANGE, "channel %s: more than %d channels", quantity,
 		                   TR_MAX_CHANNELS);
+	if (tr_flush(t) != CORE_OK) /* the staged rows have no value for it */
+		return core_errorf(e, CORE_ENOMEM, "channel %s: out of memory", quantity);
 	tr_channel *c = &t->ch[t->n_channels];
 	memset(c, 0, sizeof *c);
 	if (t->cap > 0) {
@@ -113,13 +136,14 @@ int tr_reserve(tr_trace *t, size_t n_samples)
 		t->cap = n_samples; /* nothing to hold yet: channels come with their own */
 		return CORE_OK;
 	}
-	if (n_samples > ((size_t)-1) / sizeof(double) / nc)
+	const size_t stride = stride_of(n_samples);
+	if (stride < n_samples || stride > ((size_t)-1) / sizeof(double) / nc)
 		return CORE_ENOMEM;
-	double *b = values_alloc(nc * n_samples);
+	double *b = values_alloc(nc * stride);
 	if (!b)
 		return CORE_ENOMEM; /* the trace is as it was */
 	for (size_t i = 0; i < nc; i++) {
-		double *v = b + i * n_samples;
+		double *v = b + i * stride;
 		if (t->n_samples)
 			memcpy(v, t->ch[i].v, t->n_samples * sizeof(double));
 		if (t->own[i])
@@ -136,6 +160,9 @@ int tr_reserve(tr_trace *t, size_t n_samples)
 int tr_append(tr_trace *t, const double *row)
 {
 	CORE_ASSERT(t && row);
+	int r0 = tr_flush(t);
+	if (r0 != CORE_OK)
+		return r0;
 	if (t->n_samples == t->cap) {
 		size_t cap = t->cap ? t->cap * 2 : 1024;
 		int r = tr_reserve(t, cap);
@@ -145,6 +172,56 @@ int tr_append(tr_trace *t, const double *row)
 	for (int i = 0; i < t->n_channels; i++)
 		t->ch[i].v[t->n_samples] = row[i];
 	t->n_samples++;
+	return CORE_OK;
+}
+
+int tr_stage(tr_trace *t, const double *row)
+{
+	CORE_ASSERT(t && row && t->n_staged < TR_STAGE);
+	const int k = t->n_staged;
+	for (int i = 0; i < t->n_channels; i++)
+		t->stage[i][k] = row[i];
+	t->n_staged = k + 1;
+	return k + 1 == TR_STAGE ? tr_flush(t) : CORE_OK;
+}
+
+int tr_flush(tr_trace *t)
+{
+	CORE_ASSERT(t);
+	const size_t k = (size_t)t->n_staged, n = t->n_samples;
+	if (k == 0)
+		return CORE_OK;
+	if (n + k > t->cap) {
+		int r = tr_reserve(t, n + k > 2 * t->cap ? n + k : 2 * t->cap);
+		if (r != CORE_OK)
+			return r;
+	}
+	int streamed = 0;
+	for (int i = 0; i < t->n_channels; i++) {
+		double *d = t->ch[i].v + n;
+		const double *s = t->stage[i];
+#ifdef __SSE2__
+		/* a whole line of the column: write it past the cache (no read
+		 * for ownership; the line is not wanted again soon) */
+		if (k == TR_STAGE && ((uintptr_t)d & (TR_LINE - 1)) == 0) {
+			_mm_stream_pd(d, _mm_load_pd(s));
+			_mm_stream_pd(d + 2, _mm_load_pd(s + 2));
+			_mm_stream_pd(d + 4, _mm_load_pd(s + 4));
+			_mm_stream_pd(d + 6, _mm_load_pd(s + 6));
+			streamed = 1;
+			continue;
+		}
+#endif
+		memcpy(d, s, k * sizeof(double)); /* a part line: a partial flush came before */
+	}
+#ifdef __SSE2__
+	if (streamed)
+		_mm_sfence(); /* the streamed lines are ordered before what follows */
+#else
+	(void)streamed;
+#endif
+	t->n_samples = n + k;
+	t->n_staged = 0;
 	return CORE_OK;
 }
 

@@ -24,6 +24,7 @@
 #define TR_MAX_CHANNELS 96
 #define TR_MAX_META     32
 #define TR_NAME_MAX     64
+#define TR_STAGE        8 /* rows staged by tr_stage: a column's 64-byte cache line */
 
 typedef struct tr_channel {
 	char quantity[TR_NAME_MAX]; /* e.g. "steer_angle" */
@@ -48,6 +49,11 @@ typedef struct tr_trace {
 	unsigned char own[TR_MAX_CHANNELS];
 	int n_meta;
 	tr_meta meta[TR_MAX_META];
+	/* rows appended by tr_stage (or veh_trace_append) that are not in the
+	 * columns yet, channel by channel: tr_flush moves them. n_samples counts
+	 * only the rows in the columns. */
+	int n_staged;
+	_Alignas(64) double stage[TR_MAX_CHANNELS][TR_STAGE];
 } tr_trace;
 
 tr_trace *tr_create(void);
@@ -61,8 +67,19 @@ int tr_add_channel(tr_trace *t, const char *quantity, const char *unit, core_err
 /* Index of a channel by quantity, or -1. */
 int tr_find(const tr_trace *t, const char *quantity);
 int tr_reserve(tr_trace *t, size_t n_samples);
-/* Appends one sample: row[i] is channel i's value in SI. */
+/* Appends one sample: row[i] is channel i's value in SI. Rows staged
+ * before it are flushed first, so the order is kept. */
 int tr_append(tr_trace *t, const double *row);
+/* Staged appending, for a writer that appends a row a step while it
+ * simulates (veh_run): the row waits in t->stage; every TR_STAGE rows the
+ * stage goes to the columns in whole 64-byte lines that bypass the cache
+ * (non-temporal stores), so a long trace neither reads its fresh memory in
+ * nor evicts the simulation's working set. A staged row is not part of the
+ * trace (n_samples, the readers, the writers) until tr_flush; the writer
+ * flushes before it hands the trace on. Both return CORE_OK or CORE_ENOMEM
+ * (growing the columns failed: the staged rows are kept, nothing is lost). */
+int tr_stage(tr_trace *t, const double *row);
+int tr_flush(tr_trace *t);
 /* Channel values by quantity, or NULL. */
 const double *tr_values(const tr_trace *t, const char *quantity);
 

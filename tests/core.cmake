@@ -18,6 +18,7 @@ steerlab_add_test_program(test_core
 		csv_write_unwritable_path
 		trace_channel_rules
 		trace_growth_keeps_values
+		trace_stage_keeps_order
 		lut1_interpolates_and_clamps
 		lut2_bilinear_and_clamps
 		params_parse_comments_arrays

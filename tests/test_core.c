@@ -474,6 +474,47 @@ static int trace_growth_keeps_values(void)
 	return 0;
 }
 
+/* Staged rows (tr_stage) reach the columns in order and bit for bit, in
+ * whole-line flushes, in part-line ones after a partial tr_flush, past
+ * growth from no capacity and from a reserved one, mixed with tr_append
+ * and with a channel added late; until flushed they are not in the trace. */
+static int trace_stage_keeps_order(void)
+{
+	for (int pass = 0; pass < 2; pass++) {
+		tr_trace *t = tr_create();
+		core_err e;
+		ENSURE(t != NULL && ((uintptr_t)t->stage & 63) == 0);
+		ENSURE(tr_add_channel(t, "time", "s", &e) == 0);
+		ENSURE(tr_add_channel(t, "speed", "kph", &e) == 1);
+		if (pass)
+			ENSURE(tr_reserve(t, 1001) == 0); /* columns on cache lines: streamed */
+		const size_t n = 5000;
+		for (size_t i = 0; i < n; i++) {
+			if (i == 2003)
+				ENSURE(tr_add_channel(t, "yaw_rate", "rad_s", &e) == 2);
+			double row[3] = {1e-3 * (double)i, 0.1 * (double)i, -(double)i};
+			if (i % 997 == 5)
+				ENSURE(tr_append(t, row) == 0); /* flushes the stage first */
+			else
+				ENSURE(tr_stage(t, row) == 0);
+			if (i == 3)
+				ENSURE(t->n_samples == 0 && t->n_staged == 4);
+			if (i % 1231 == 17)
+				ENSURE(tr_flush(t) == 0 && t->n_samples == i + 1);
+		}
+		ENSURE(t->n_samples + (size_t)t->n_staged == n && t->n_staged < TR_STAGE);
+		ENSURE(tr_flush(t) == 0 && t->n_samples == n && t->n_staged == 0);
+		ENSURE(tr_flush(t) == 0 && t->n_samples == n); /* nothing staged: nothing */
+		for (size_t i = 0; i < n; i++) {
+			ENSURE(t->ch[0].v[i] == 1e-3 * (double)i);
+			ENSURE(t->ch[1].v[i] == 0.1 * (double)i);
+			ENSURE(i < 2003 ? isnan(t->ch[2].v[i]) : t->ch[2].v[i] == -(double)i);
+		}
+		tr_destroy(t);
+	}
+	return 0;
+}
+
 /* ---- lookup tables -------------------------------------------------------- */
 
 static int lut1_interpolates_and_clamps(void)
@@ -1272,6 +1313,7 @@ static const test_case cases[] = {
         {"csv_write_unwritable_path", csv_write_unwritable_path},
         {"trace_channel_rules", trace_channel_rules},
         {"trace_growth_keeps_values", trace_growth_keeps_values},
+        {"trace_stage_keeps_order", trace_stage_keeps_order},
         {"lut1_interpolates_and_clamps", lut1_interpolates_and_clamps},
         {"lut2_bilinear_and_clamps", lut2_bilinear_and_clamps},
         {"params_parse_comments_arrays", params_parse_comments_arrays},

@@ -677,7 +677,9 @@ static int trace_append_names_bad_channel(void)
 	s->pos_m[0] = 1e308;
 	s->pos_m[1] = 1e308;
 	ENSURE(veh_trace_append(v, t, &e) == 0);
-	ENSURE(t->n_samples == 2);
+	ENSURE(t->n_samples == 0 && t->n_staged == 2); /* staged until tr_flush */
+	ENSURE(tr_flush(t) == 0);
+	ENSURE(t->n_samples == 2 && t->n_staged == 0);
 	ENSURE(tr_values(t, "pos_y")[1] == 1e308);
 	s->tire_fy_n[2] = NAN;
 	ENSURE(veh_trace_append(v, t, &e) != 0);
@@ -687,6 +689,7 @@ static int trace_append_names_bad_channel(void)
 	core_err_clear(&e);
 	ENSURE(veh_trace_append(v, t, &e) != 0);
 	ENSURE(strstr(e.msg, "channel brake") != NULL);
+	ENSURE(tr_flush(t) == 0);
 	ENSURE(t->n_samples == 2);
 	tr_destroy(t);
 	veh_destroy(v);

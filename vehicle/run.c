@@ -124,6 +124,10 @@ int veh_run(const veh_def *def, const veh_run_def *rd, tr_trace **out, veh_run_r
 			rd->progress(rd->progress_user, veh_get_state(v)->t_s, man.def.duration_s);
 	}
 	res->wall_s = 1e-9 * (double)(core_now_ns() - w0);
+	if (t && tr_flush(t) != CORE_OK && rc == CORE_OK) {
+		res->failed = 1; /* the rows it holds are whole; the last few are missing */
+		rc = core_errorf(e, CORE_ENOMEM, "trace: out of memory");
+	}
 	veh_destroy(v);
 	if (out)
 		*out = t;

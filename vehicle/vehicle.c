@@ -746,15 +746,14 @@ _Static_assert(offsetof(veh_state, tire_mz_nm[3]) == offsetof(veh_state, t_s) + 
 
 int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 {
-	CORE_ASSERT(t->n_channels == N_CHANS);
-	if (t->n_samples == t->cap && tr_reserve(t, t->cap ? 2 * t->cap : 1024) != CORE_OK)
-		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
-	/* stores straight into the columns (two channels a load on SSE2); their
-	 * sum is finite only when each value is (an overflow merely takes the
-	 * slow path), so one test covers the row */
+	CORE_ASSERT(t->n_channels == N_CHANS && t->n_staged < TR_STAGE);
+	/* stages the row (tr_stage's work, inline): each channel's value goes
+	 * to its line of the stage (two channels a load on SSE2); their sum is
+	 * finite only when each value is (an overflow merely takes the slow
+	 * path), so one test covers the row */
 	const double *row = (const double *)((const char *)&v->st + offsetof(veh_state, t_s));
-	const size_t n = t->n_samples;
-	tr_channel *ch = t->ch;
+	const int k = t->n_staged;
+	double(*st)[TR_STAGE] = t->stage;
 	int i = 0;
 	double sum;
 #ifdef __SSE2__
@@ -763,23 +762,25 @@ int veh_trace_append(const veh *v, tr_trace *t, core_err *e)
 	for (; i + 2 <= N_CHANS; i += 2) {
 		const __m128d x = _mm_loadu_pd(row + i);
 		sum2 = _mm_add_pd(sum2, x);
-		_mm_storel_pd(ch[i].v + n, x);
-		_mm_storeh_pd(ch[i + 1].v + n, x);
+		_mm_storel_pd(&st[i][k], x);
+		_mm_storeh_pd(&st[i + 1][k], x);
 	}
 	sum = _mm_cvtsd_f64(sum2) + _mm_cvtsd_f64(_mm_unpackhi_pd(sum2, sum2));
 #else
 	sum = 0.0;
 #endif
 	for (; i < N_CHANS; i++) {
-		ch[i].v[n] = row[i];
+		st[i][k] = row[i];
 		sum += row[i];
 	}
 	if (!(sum - sum == 0.0)) {
-		for (int k = 0; k < N_CHANS; k++)
-			if (!isfinite(t->ch[k].v[n]))
+		for (int c = 0; c < N_CHANS; c++)
+			if (!isfinite(row[c]))
 				return core_errorf(e, CORE_ENUM, "trace: channel %s is not finite",
-				                   chans[k].quantity);
+				                   chans[c].quantity); /* the row is not staged */
 	}
-	t->n_samples = n + 1;
+	t->n_staged = k + 1;
+	if (k + 1 == TR_STAGE && tr_flush(t) != CORE_OK)
+		return core_errorf(e, CORE_ENOMEM, "trace: out of memory");
 	return CORE_OK;
 }

@@ -217,8 +217,10 @@ double veh_resist_force_n(const veh *v);
 /* Writes the car's size and the road as the metadata keys of docs/render.md. */
 void veh_trace_scene_meta(const veh_def *d, tr_trace *t);
 int veh_trace_setup(const veh *v, tr_trace *t, core_err *e);
-/* Appends the current state as one sample (grows the trace: not for a
- * real-time thread). */
+/* Appends the current state as one sample, staged (core/trace.h
+ * tr_stage): tr_flush(t) before the trace is read. It grows the trace: not
+ * for a real-time thread. A row with a value that is not finite is refused,
+ * naming the channel. */
 int veh_trace_append(const veh *v, tr_trace *t, core_err *e);
 
 /* ---- a whole run: vehicle + maneuver + speed controller ---- */
