@@ -115,7 +115,7 @@ static int step_bench(const veh_def *d, veh_engine eng, int parts, double *media
  * minimum is the figure that compares) */
 /* The 10 s weave on the massless engine from the vehicle file, recorded into
  * *t when record (the caller destroys it); nonzero after printing why. */
-static int run_weave(const char *path, int record, tr_trace **t)
+static int run_weave(const char *path, int record, tr_trace **t, double *loop_s)
 {
 	core_err e = {0};
 	veh_def dd;
@@ -129,6 +129,8 @@ static int run_weave(const char *path, int record, tr_trace **t)
 	*t = NULL;
 	if (veh_run(&dd, &rd, record ? t : NULL, &res, &e))
 		return printf("run: %s\n", e.msg), 1;
+	if (loop_s)
+		*loop_s = res.wall_s;
 	return 0;
 }
 
@@ -136,21 +138,26 @@ static int run_weave(const char *path, int record, tr_trace **t)
  * smallest CPU time of each. */
 static int trace_cost(const char *path, int reps)
 {
-	double best[2] = {1e300, 1e300};
+	double best[2] = {1e300, 1e300}, loop[2] = {1e300, 1e300};
 	for (int k = 0; k < 2 * reps; k++) {
 		const int rec = k & 1;
-		double c0 = cpu_s();
+		double c0 = cpu_s(), l;
 		tr_trace *t;
-		if (run_weave(path, rec, &t))
+		if (run_weave(path, rec, &t, &l))
 			return 1;
 		double c = cpu_s() - c0;
 		if (c < best[rec])
 			best[rec] = c;
+		if (l < loop[rec])
+			loop[rec] = l;
 		tr_destroy(t);
 	}
 	printf("  the same without recording: CPU min %.1f ms (with the trace %.1f ms: %.1f ms "
 	       "for the 49 channels)\n",
 	       1e3 * best[0], 1e3 * best[1], 1e3 * (best[1] - best[0]));
+	printf("  its 10000-step loop (maneuver, driver, steps, trace): wall min %.1f ms, %.2f us a "
+	       "step (without recording %.1f ms, %.2f us)\n",
+	       1e3 * loop[1], 1e2 * loop[1], 1e3 * loop[0], 1e2 * loop[0]);
 	return 0;
 }
 
@@ -237,7 +244,7 @@ int main(int argc, char **argv)
 		long long t0 = core_now_ns();
 		double c0 = cpu_s();
 		tr_trace *t;
-		if (run_weave(path, 1, &t))
+		if (run_weave(path, 1, &t, NULL))
 			return 1;
 		long long t1 = core_now_ns();
 		cpu[r] = cpu_s() - c0;
