@@ -108,20 +108,18 @@ STEER_LANES_INLINE steer_v4 steer_exp_neg4(steer_v4 t)
 	const steer_v4 u = t * c[1] + c[0];             /* t / ln 2 + 1.5 2^52 */
 	const steer_v4 kd = u - c[0];                   /* the nearest integer */
 	const steer_v4 r = (t - kd * c[2]) - kd * c[3]; /* t - kd ln 2 */
-	steer_v4 p = c[4];                              /* 1/13! */
-	p = p * r + c[5];                               /* 1/12! */
-	p = p * r + c[6];
-	p = p * r + c[7];
-	p = p * r + c[8];
-	p = p * r + c[9];
-	p = p * r + c[10];
-	p = p * r + c[11];
-	p = p * r + c[12];
-	p = p * r + c[13];
-	p = p * r + c[14];
-	p = p * r + c[15]; /* 1/2! */
-	p = p * r + c[16]; /* 1/1! */
-	p = p * r + c[16]; /* 1/0! */
+	/* Estrin's scheme, as steer_exp_neg: the same operands, the same bits */
+	const steer_v4 r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+	const steer_v4 a0 = c[16] + r;         /* 1/0! + r/1! */
+	const steer_v4 a1 = c[15] + r * c[14]; /* 1/2!, 1/3! */
+	const steer_v4 a2 = c[13] + r * c[12];
+	const steer_v4 a3 = c[11] + r * c[10];
+	const steer_v4 a4 = c[9] + r * c[8];
+	const steer_v4 a5 = c[7] + r * c[6];
+	const steer_v4 a6 = c[5] + r * c[4]; /* 1/12!, 1/13! */
+	const steer_v4 b0 = a0 + r2 * a1, b1 = a2 + r2 * a3, b2 = a4 + r2 * a5;
+	const steer_v4 d0 = b0 + r4 * b1, d1 = b2 + r4 * a6;
+	const steer_v4 p = d0 + r8 * d1;
 	/* k from u's bits: u = 1.5 2^52 + k, one binade, a unit in the last place 1 */
 	const unsigned long long shift_bits = 0x4338000000000000ULL;
 	const steer_u4 k = (steer_u4)u - shift_bits;

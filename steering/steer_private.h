@@ -288,10 +288,11 @@ static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, doub
  * with k the nearest integer to t / ln 2 (the 1.5 2^52 shift rounds it, in round to
  * nearest) and ln 2 split in two (ln2_hi has 32 significant bits, so k ln2_hi is exact for
  * |k| < 2^21), |r| <= ln 2 / 2 = 0.347; e^r by its Taylor series to r^13, whose first term
- * left out is below 0.347^14 / 14! = 4.2e-18, far under half an ulp of e^r >= 0.707; then
- * times 2^k (k >= -1010: a normal number). The result is within a few ulp of libm's
- * (test_steering_fastpath.c), the rounding of the Horner sum; below t = -700 (e^t < 1e-304)
- * and for NaN, libm.
+ * left out is below 0.347^14 / 14! = 4.2e-18, far under half an ulp of e^r >= 0.707,
+ * summed by Estrin's scheme (pairs, then pairs of pairs in r^2, r^4, r^8); then times 2^k
+ * (k >= -1010: a normal number). The result is within a few ulp of libm's
+ * (test_steering_fastpath.c), the rounding of the sum; below t = -700 (e^t < 1e-304) and
+ * for NaN, libm. steer_exp_neg4 (steer_lanes.h) does the same operations per lane.
  */
 static inline double steer_exp_neg(double t)
 {
@@ -301,20 +302,20 @@ static inline double steer_exp_neg(double t)
 	const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
 	const double kd = (t * inv_ln2 + shift) - shift; /* the nearest integer */
 	const double r = (t - kd * ln2_hi) - kd * ln2_lo;
-	double p = 1.0 / 6227020800.0; /* 1/13! */
-	p = p * r + 1.0 / 479001600.0; /* 1/12! */
-	p = p * r + 1.0 / 39916800.0;  /* 1/11! */
-	p = p * r + 1.0 / 3628800.0;   /* 1/10! */
-	p = p * r + 1.0 / 362880.0;    /* 1/9! */
-	p = p * r + 1.0 / 40320.0;     /* 1/8! */
-	p = p * r + 1.0 / 5040.0;      /* 1/7! */
-	p = p * r + 1.0 / 720.0;       /* 1/6! */
-	p = p * r + 1.0 / 120.0;       /* 1/5! */
-	p = p * r + 1.0 / 24.0;        /* 1/4! */
-	p = p * r + 1.0 / 6.0;         /* 1/3! */
-	p = p * r + 0.5;               /* 1/2! */
-	p = p * r + 1.0;
-	p = p * r + 1.0;
+	/* Estrin's scheme: the sub-step's critical path runs through this sum (g, then the
+	 * bristles, then the force), and Horner's fourteen dependent multiply-adds took some
+	 * 80 cycles of it; here the deepest chain is four multiply-adds after r^2 */
+	const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+	const double a0 = 1.0 + r;                                 /* 1/0! + r/1! */
+	const double a1 = 0.5 + r * (1.0 / 6.0);                   /* 1/2!, 1/3! */
+	const double a2 = 1.0 / 24.0 + r * (1.0 / 120.0);          /* 1/4!, 1/5! */
+	const double a3 = 1.0 / 720.0 + r * (1.0 / 5040.0);        /* 1/6!, 1/7! */
+	const double a4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);    /* 1/8!, 1/9! */
+	const double a5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0); /* 1/10!, 1/11! */
+	const double a6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0); /* 1/12!, 1/13! */
+	const double b0 = a0 + r2 * a1, b1 = a2 + r2 * a3, b2 = a4 + r2 * a5;
+	const double d0 = b0 + r4 * b1, d1 = b2 + r4 * a6;
+	const double p = d0 + r8 * d1;
 	const int64_t k = (int64_t)kd;
 	const uint64_t bits = (uint64_t)(k + 1023) << 52; /* 2^k */
 	double scale;
