@@ -306,12 +306,12 @@ static inline double steer_exp_neg(double t)
 	 * bristles, then the force), and Horner's fourteen dependent multiply-adds took some
 	 * 80 cycles of it; here the deepest chain is four multiply-adds after r^2 */
 	const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-	const double a0 = 1.0 + r;                                 /* 1/0! + r/1! */
-	const double a1 = 0.5 + r * (1.0 / 6.0);                   /* 1/2!, 1/3! */
-	const double a2 = 1.0 / 24.0 + r * (1.0 / 120.0);          /* 1/4!, 1/5! */
-	const double a3 = 1.0 / 720.0 + r * (1.0 / 5040.0);        /* 1/6!, 1/7! */
-	const double a4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);    /* 1/8!, 1/9! */
-	const double a5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0); /* 1/10!, 1/11! */
+	const double a0 = 1.0 + r;                                      /* 1/0! + r/1! */
+	const double a1 = 0.5 + r * (1.0 / 6.0);                        /* 1/2!, 1/3! */
+	const double a2 = 1.0 / 24.0 + r * (1.0 / 120.0);               /* 1/4!, 1/5! */
+	const double a3 = 1.0 / 720.0 + r * (1.0 / 5040.0);             /* 1/6!, 1/7! */
+	const double a4 = 1.0 / 40320.0 + r * (1.0 / 362880.0);         /* 1/8!, 1/9! */
+	const double a5 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0);     /* 1/10!, 1/11! */
 	const double a6 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0); /* 1/12!, 1/13! */
 	const double b0 = a0 + r2 * a1, b1 = a2 + r2 * a3, b2 = a4 + r2 * a5;
 	const double d0 = b0 + r4 * b1, d1 = b2 + r4 * a6;
