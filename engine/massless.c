@@ -708,13 +708,6 @@ MLS_SCALAR static int factor(eng_world *w, core_err *e)
 {
 	eng_mls *s = w->mls;
 	double *F = s->F;
-	if (s->star.on) {
-		for (int n = 0; n < s->nother; n++) {
-			const int b = s->other[n];
-			eng_inertia_world_inl(M3C(w->body[b].R), M3C(w->body[b].Ib), s->Iw[b]);
-		}
-		return mls_star_factor(w, &s->star, M3C(s->Iw[s->star.hub]), e);
-	}
 	memset(F, 0, (size_t)s->nf * sizeof *F);
 	for (int b = 0; b < w->nb; b++) {
 		mls_node *nd = &s->node[s->body_node[b]];
@@ -1070,43 +1063,63 @@ int eng_mls_step(eng_world *w, core_err *e)
 		v3_cross(t, c->w, a);
 		v3_axpy(c->t, -r->Is * W, t);
 	}
-	if (direct) { /* rows and their right-hand side in the star's lanes */
-		mls_star_rows(w, st);
-	} else {
+	if (!direct) {
 		w->drive_start = 1;
 		rows_all(w);
 		w->drive_start = 0;
 	}
-	int rc = factor(w, e);
-	if (rc < 0) {
-		restore_state(w);
-		return rc;
-	}
 	/* accelerations and multipliers: seed 000 eq. 2 */
-	if (star)
-		mls_star_body_rhs(w, st);
-	for (int n = 0; n < s->nother; n++) {
-		const int b = s->other[n];
-		eng_body *bd = &w->body[b];
-		double *q = x + s->node[s->body_node[b]].vec_off, Iww[3], g[3];
-		m3_mul_v(Iww, s->Iw[b], bd->w); /* I_world as factor() formed it */
-		v3_cross(g, bd->w, Iww);
-		for (int k = 0; k < 3; k++) {
-			q[k] = bd->f[k] + bd->m * w->def.gravity_m_s2[k];
-			q[3 + k] = bd->t[k] - g[k];
+	if (star) { /* (with direct rows, the rows too) */
+		if (!direct)
+			rhs_rows(w, x, 1);
+		int rc = mls_star_step_a(w, st, x, s->Iw[st->hub], e);
+		if (rc < 0) {
+			restore_state(w);
+			return rc;
 		}
-	}
-	if (!direct)
+	} else {
+		int rc = factor(w, e);
+		if (rc < 0) {
+			restore_state(w);
+			return rc;
+		}
+		for (int n = 0; n < s->nother; n++) {
+			const int b = s->other[n];
+			eng_body *bd = &w->body[b];
+			double *q = x + s->node[s->body_node[b]].vec_off, Iww[3], g[3];
+			m3_mul_v(Iww, s->Iw[b], bd->w); /* I_world as factor() formed it */
+			v3_cross(g, bd->w, Iww);
+			for (int k = 0; k < 3; k++) {
+				q[k] = bd->f[k] + bd->m * w->def.gravity_m_s2[k];
+				q[3 + k] = bd->t[k] - g[k];
+			}
+		}
 		rhs_rows(w, x, 1);
-	solve(s, x, 0, 0.0);
-	if (!star)
+		solve(s, x, 0, 0.0);
 		for (int i = 0; i < w->nj; i++) {
 			eng_joint *j = &w->joint[i];
 			for (int r = 0; r < j->nrows; r++)
 				j->lambda[r] = x[s->row_x[j->row0 + r]];
 		}
-	/* semi-implicit Euler: the other bodies first (the star's Phi at the
-	 * end of the step wants the hub's new frame), then the leaves */
+	}
+	if (direct) { /* the rest of the step in the star's lanes */
+		for (int i = 0; i < w->nrot; i++) {
+			eng_rotor *r = &w->rotor[i];
+			r->spin += h * r->torque / r->Is;
+			r->angle += h * r->spin;
+		}
+		double viol = 0.0;
+		int worst = -1;
+		int r = mls_star_step_b(w, st, x, &viol);
+		if (r == 1)
+			mls_star_worst(st, &viol, &worst);
+		if (r != 0)
+			return fail_diverged(w, e, worst, r == 1 ? viol : NAN);
+		w->rotor_world = st->lane_rotors;
+		clear_accumulators(w);
+		return 0;
+	}
+	/* semi-implicit Euler: the other bodies, then the star's leaves */
 	integrate_bodies(w, x);
 	for (int i = 0; i < w->nrot; i++) {
 		eng_rotor *r = &w->rotor[i];
@@ -1115,24 +1128,20 @@ int eng_mls_step(eng_world *w, core_err *e)
 	}
 	double viol = 0.0;
 	int worst = -1;
-	if (star)
-		mls_star_integrate(w, st, 0, direct ? &viol : NULL);
-	if (star && !direct)
+	if (star) {
+		mls_star_integrate(w, st, 0, NULL);
 		mls_star_publish(w, st);
-	if (!direct && w->nrows > 0)
+	}
+	if (w->nrows > 0)
 		phi_all(w, &viol, &worst);
 	/* position projection with the same factorisation */
 	if (w->nrows > 0) {
-		if (!(viol <= w->def.max_violation)) {
-			if (direct)
-				mls_star_worst(st, &viol, &worst);
+		if (!(viol <= w->def.max_violation))
 			return fail_diverged(w, e, worst, viol);
-		}
 		if (w->def.project) {
 			for (int n = 0; n < s->nother; n++)
 				memset(x + s->node[s->body_node[s->other[n]]].vec_off, 0, 6 * sizeof *x);
-			if (!direct)
-				rhs_rows(w, x, 2);
+			rhs_rows(w, x, 2);
 			solve(s, x, 1, ih * ih);
 			if (star)
 				mls_star_integrate(w, st, 1, NULL);
@@ -1160,8 +1169,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 			return fail_diverged(w, e, -1, NAN);
 		mls_star_publish(w, st);
 		w->rotor_world = st->lane_rotors;
-		if (!direct)
-			mls_star_lambda_out(st);
+		mls_star_lambda_out(st);
 	}
 	clear_accumulators(w);
 	return 0;

@@ -435,13 +435,16 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 	 * 4-7; K0 for columns 0-3 only, the rows above the diagonal unused),
 	 * each entry m + the lanes' sum (m = 0 off the mass blocks) */
 	const eng_body *hb = &w->body[st->hub];
-	const V z = splat(0.0);
+	const V z = splat(0.0), hm = splat(hb->m);
+	/* m in lane j by a mask (inserted from a register, GCC used a register
+	 * form of vmovq that valgrind 3.19 cannot decode) */
+	static const mls_m4 lane[3] = {{-1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, -1, 0}};
 	V K0[4], K1[6];
 #pragma GCC unroll 6
 	for (int j = 0; j < 6; j++) {
 		V m0 = z, m1 = z;
 		if (j < 3)
-			m0[j] = hb->m;
+			m0 = vsel(lane[j], hm, z);
 		if (j == 3)
 			m0[3] = Iw[0][0];
 		if (j >= 3) {
@@ -524,19 +527,6 @@ static inline __attribute__((always_inline)) void star_solve(mls_star *st, doubl
 		xh[k] = t[k];
 	for (int ch = 0; ch < st->nch; ch++)
 		chunk_up(st, ch, t, ng, proj, ihh);
-}
-
-MLS_CLONES int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3],
-                                core_err *e)
-{
-	switch (st->ng) {
-	case 5:
-		return star_factor(w, st, Iw_hub, 5, e);
-	case 6:
-		return star_factor(w, st, Iw_hub, 6, e);
-	default:
-		return star_factor(w, st, Iw_hub, st->ng, e);
-	}
 }
 
 MLS_CLONES void mls_star_solve(mls_star *st, double *x, int projection, double ihh)
@@ -649,14 +639,6 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 			c->cr[r] = -pd * ih - b2 * ph;
 		}
 	}
-}
-
-MLS_CLONES void mls_star_rows(eng_world *w, mls_star *st)
-{
-	if (st->ng == 5)
-		star_rows(w, st, 5);
-	else
-		star_rows(w, st, st->ng);
 }
 
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6])
@@ -801,7 +783,7 @@ void mls_star_worst(const mls_star *st, double *viol, int *worst)
 	*worst = wj;
 }
 
-int mls_star_finite(const mls_star *st)
+static inline __attribute__((always_inline)) int star_finite(const mls_star *st)
 {
 	mls_m4 ok = {-1, -1, -1, -1};
 	for (int ch = 0; ch < st->nch; ch++) {
@@ -811,6 +793,11 @@ int mls_star_finite(const mls_star *st)
 		ok &= s - s == splat(0.0);
 	}
 	return all4(ok);
+}
+
+int mls_star_finite(const mls_star *st)
+{
+	return star_finite(st);
 }
 
 /* ---- the leaves' forces ----------------------------------------------------- */
@@ -862,11 +849,6 @@ static inline __attribute__((always_inline)) void star_body_rhs(const eng_world 
 			c->q[3 + k] = Tq[k] - gy[k];
 		}
 	}
-}
-
-MLS_CLONES void mls_star_body_rhs(const eng_world *w, mls_star *st)
-{
-	star_body_rhs(w, st);
 }
 
 /* ---- springs ------------------------------------------------------------------ */
@@ -946,4 +928,106 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls
 MLS_CLONES void mls_star_springs(eng_world *w, mls_star *st)
 {
 	star_springs(w, st);
+}
+
+/* ---- the step in two calls ------------------------------------------------------ */
+
+/* The hub's share of eng_mls_step (the same operations as its loops over
+ * the other bodies): the generalised force, the semi-implicit Euler and the
+ * projection's update. */
+static inline __attribute__((always_inline)) void hub_rhs(const eng_world *w, const mls_star *st,
+                                                          const double Iw[3][3], double *x)
+{
+	const eng_body *bd = &w->body[st->hub];
+	double *q = x + st->hub_off, Iww[3], g[3];
+	m3_mul_v(Iww, Iw, bd->w);
+	v3_cross(g, bd->w, Iww);
+	for (int k = 0; k < 3; k++) {
+		q[k] = bd->f[k] + bd->m * w->def.gravity_m_s2[k];
+		q[3 + k] = bd->t[k] - g[k];
+	}
+}
+
+static inline __attribute__((always_inline)) void hub_integrate(eng_world *w, const mls_star *st,
+                                                                const double *x)
+{
+	eng_body *bd = &w->body[st->hub];
+	const double h = w->def.dt_s;
+	const double *a = x + st->hub_off;
+	double dth[3];
+	v3_axpy(bd->v, h, a);
+	v3_axpy(bd->w, h, a + 3);
+	v3_axpy(bd->x, h, bd->v);
+	v3_scale(dth, bd->w, h);
+	eng_quat_rotate_inl(bd->q, dth);
+	eng_quat_to_rot_inl(bd->q, bd->R);
+}
+
+static inline __attribute__((always_inline)) void hub_project(eng_world *w, const mls_star *st,
+                                                              const double *x)
+{
+	eng_body *bd = &w->body[st->hub];
+	const double ih = 1.0 / w->def.dt_s;
+	const double *dq = x + st->hub_off;
+	v3_add(bd->x, bd->x, dq);
+	eng_quat_rotate_inl(bd->q, dq + 3);
+	eng_quat_to_rot_inl(bd->q, bd->R);
+	v3_axpy(bd->v, ih, dq);
+	v3_axpy(bd->w, ih, dq + 3);
+}
+
+static inline __attribute__((always_inline)) int star_step_a(eng_world *w, mls_star *st, double *x,
+                                                             double Iw[3][3], const int ng,
+                                                             core_err *e)
+{
+	const eng_body *hb = &w->body[st->hub];
+	if (st->direct)
+		star_rows(w, st, ng);
+	eng_inertia_world_inl(M3C(hb->R), M3C(hb->Ib), Iw);
+	int rc = star_factor(w, st, M3C(Iw), ng, e);
+	if (rc < 0)
+		return rc;
+	star_body_rhs(w, st);
+	hub_rhs(w, st, M3C(Iw), x);
+	star_solve(st, x, ng, 0, 0.0);
+	return 0;
+}
+
+MLS_CLONES int mls_star_step_a(eng_world *w, mls_star *st, double *x, double Iw_hub[3][3],
+                               core_err *e)
+{
+	if (st->ng == 5)
+		return star_step_a(w, st, x, Iw_hub, 5, e);
+	return star_step_a(w, st, x, Iw_hub, st->ng, e);
+}
+
+static inline __attribute__((always_inline)) int star_step_b(eng_world *w, mls_star *st, double *x,
+                                                             double *viol, const int ng)
+{
+	hub_integrate(w, st, x);
+	star_integrate(w, st, 0, viol, ng);
+	if (!(*viol <= w->def.max_violation))
+		return 1;
+	if (w->def.project) {
+		const double ih = 1.0 / w->def.dt_s;
+		for (int k = 0; k < 6; k++)
+			x[st->hub_off + k] = 0.0;
+		star_solve(st, x, ng, 1, ih * ih);
+		star_integrate(w, st, 1, NULL, ng);
+		hub_project(w, st, x);
+	}
+	const eng_body *bd = &w->body[st->hub];
+	double sum = bd->x[0] + bd->x[1] + bd->x[2] + bd->v[0] + bd->v[1] + bd->v[2] + bd->w[0] +
+	             bd->w[1] + bd->w[2] + bd->q[0];
+	if (!isfinite(sum) || !star_finite(st))
+		return 2;
+	star_publish(w, st);
+	return 0;
+}
+
+MLS_CLONES int mls_star_step_b(eng_world *w, mls_star *st, double *x, double *viol)
+{
+	if (st->ng == 5)
+		return star_step_b(w, st, x, viol, 5);
+	return star_step_b(w, st, x, viol, st->ng);
 }

@@ -94,23 +94,28 @@ typedef struct mls_star {
  * centres and axes, world: eng_rotor cw, aw). */
 void mls_star_load(eng_world *w, mls_star *st);
 void mls_star_publish(eng_world *w, const mls_star *st);
-/* Numeric factorisation for the step (rows in w->row unless direct, world
- * inertia of the hub in Iw_hub). 0, or a core error naming the singular
- * constraint. */
-int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3], core_err *e);
 /* The solve: the hub's part of x (the general path's node-vector layout)
  * and the leaves' generalised forces (chunks' q; projection: 0) <- K^-1;
  * the leaves' result in the chunks' a, the multipliers in lam (projection:
  * lam += ihh mu). The rows' right-hand side comes from the chunks' cr with
  * direct rows, else from x. */
 void mls_star_solve(mls_star *st, double *x, int projection, double ihh);
-/* Direct rows at the start of the step: J, and cr = -Phi'/h - beta^2 Phi. */
-void mls_star_rows(eng_world *w, mls_star *st);
+/* The step's first part: the rows (direct), the hub's world inertia (into
+ * Iw_hub), the factorisation, the leaves' and the hub's generalised forces
+ * and the solve (x: the general path's node-vector layout; without direct
+ * rows the rows' right-hand side is in x already). 0, or a core error
+ * naming the singular constraint. */
+int mls_star_step_a(eng_world *w, mls_star *st, double *x, double Iw_hub[3][3], core_err *e);
+/* The rest of a step with direct rows, from the solve's x: the hub's and
+ * the leaves' semi-implicit Euler, Phi at the new positions (its largest
+ * |Phi| into *viol), the projection (def.project) and the finiteness
+ * checks; then the leaves' eng_body structs (mls_star_publish). 0, 1 when
+ * *viol is above def.max_violation, 2 when a state is not finite (1 and 2:
+ * nothing written but the hub's eng_body struct). The rotors are stepped
+ * by the caller. */
+int mls_star_step_b(eng_world *w, mls_star *st, double *x, double *viol);
 /* eng_springs_apply (with the couplings) for the springs in lanes. */
 void mls_star_springs(eng_world *w, mls_star *st);
-/* The leaves' generalised forces into the chunks' q: f + m g and
- * t - w x I_world w (with lane forces, the springs' and the rotors'). */
-void mls_star_body_rhs(const eng_world *w, mls_star *st);
 /* Semi-implicit Euler of the leaves in lanes (projection = 0: v += h a,
  * x += h v, q by h w, then with direct rows cr = -Phi at the new
  * positions, its largest |Phi| into *viol; 1: the projection's dq,
