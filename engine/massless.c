@@ -1072,7 +1072,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 	if (star) { /* (with direct rows, the rows too) */
 		if (!direct)
 			rhs_rows(w, x, 1);
-		int rc = mls_star_step_a(w, st, x, s->Iw[st->hub], e);
+		int rc = mls_star_step_a(w, st, x, e);
 		if (rc < 0) {
 			restore_state(w);
 			return rc;

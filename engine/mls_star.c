@@ -42,11 +42,19 @@
 #endif
 
 typedef mls_v4 V;
-#define M3V(m) ((const V(*)[3])(m))
+#define M3V(m)  ((const V(*)[3])(m))
+#define M3C4(m) ((const double(*)[4])(m))
 
 static inline __attribute__((always_inline)) V splat(double a)
 {
 	return (V){a, a, a, a};
+}
+
+static inline __attribute__((always_inline)) V load4(const double *p)
+{
+	V a;
+	memcpy(&a, p, sizeof a);
+	return a;
 }
 
 static inline __attribute__((always_inline)) double hsum(V a)
@@ -422,7 +430,7 @@ static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch,
 }
 
 static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_star *st,
-                                                             const double Iw[3][3], const int ng,
+                                                             const double Iwc[3][4], const int ng,
                                                              core_err *e)
 {
 	V S[21];
@@ -446,10 +454,10 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 		if (j < 3)
 			m0 = vsel(lane[j], hm, z);
 		if (j == 3)
-			m0[3] = Iw[0][0];
+			m0[3] = Iwc[0][0];
 		if (j >= 3) {
-			m1[0] = j < 5 ? Iw[1][j - 3] : 0.0;
-			m1[1] = Iw[2][j - 3];
+			m1[0] = j < 5 ? Iwc[j - 3][1] : 0.0;
+			m1[1] = Iwc[j - 3][2];
 		}
 		if (j < 4)
 			K0[j] = m0 + hsum4(j <= 0 ? S[scol(0, j)] : z, j <= 1 ? S[scol(1, j)] : z,
@@ -936,11 +944,14 @@ MLS_CLONES void mls_star_springs(eng_world *w, mls_star *st)
  * the other bodies): the generalised force, the semi-implicit Euler and the
  * projection's update. */
 static inline __attribute__((always_inline)) void hub_rhs(const eng_world *w, const mls_star *st,
-                                                          const double Iw[3][3], double *x)
+                                                          const double Iwc[3][4], double *x)
 {
 	const eng_body *bd = &w->body[st->hub];
-	double *q = x + st->hub_off, Iww[3], g[3];
-	m3_mul_v(Iww, Iw, bd->w);
+	double *q = x + st->hub_off, Iww[4], g[3];
+	/* I_world w (m3_mul_v's operations), its rows at once */
+	V iww = load4(Iwc[0]) * splat(bd->w[0]) + load4(Iwc[1]) * splat(bd->w[1]) +
+	        load4(Iwc[2]) * splat(bd->w[2]);
+	memcpy(Iww, &iww, sizeof iww);
 	v3_cross(g, bd->w, Iww);
 	for (int k = 0; k < 3; k++) {
 		q[k] = bd->f[k] + bd->m * w->def.gravity_m_s2[k];
@@ -976,29 +987,46 @@ static inline __attribute__((always_inline)) void hub_project(eng_world *w, cons
 	v3_axpy(bd->w, ih, dq + 3);
 }
 
+/* The hub's I_world = R I_body R^T (eng_inertia_world's operations, each
+ * entry's in the same order) by columns: Iwc[k][i] = I_world[i][k], with
+ * T = R I_body by columns on the way. */
+static inline __attribute__((always_inline)) void hub_inertia_world(const eng_body *hb,
+                                                                    double Iwc[3][4])
+{
+	const double(*R)[3] = M3C(hb->R), (*Ib)[3] = M3C(hb->Ib);
+	V Rc[3], Tc[3];
+	for (int j = 0; j < 3; j++)
+		Rc[j] = (V){R[0][j], R[1][j], R[2][j], 0.0};
+	for (int k = 0; k < 3; k++)
+		Tc[k] = Rc[0] * splat(Ib[0][k]) + Rc[1] * splat(Ib[1][k]) + Rc[2] * splat(Ib[2][k]);
+	for (int k = 0; k < 3; k++) {
+		V c = Tc[0] * splat(R[k][0]) + Tc[1] * splat(R[k][1]) + Tc[2] * splat(R[k][2]);
+		memcpy(Iwc[k], &c, sizeof c);
+	}
+}
+
 static inline __attribute__((always_inline)) int star_step_a(eng_world *w, mls_star *st, double *x,
-                                                             double Iw[3][3], const int ng,
-                                                             core_err *e)
+                                                             const int ng, core_err *e)
 {
 	const eng_body *hb = &w->body[st->hub];
 	if (st->direct)
 		star_rows(w, st, ng);
-	eng_inertia_world_inl(M3C(hb->R), M3C(hb->Ib), Iw);
-	int rc = star_factor(w, st, M3C(Iw), ng, e);
+	double Iwc[3][4] __attribute__((aligned(32)));
+	hub_inertia_world(hb, Iwc);
+	int rc = star_factor(w, st, M3C4(Iwc), ng, e);
 	if (rc < 0)
 		return rc;
 	star_body_rhs(w, st);
-	hub_rhs(w, st, M3C(Iw), x);
+	hub_rhs(w, st, M3C4(Iwc), x);
 	star_solve(st, x, ng, 0, 0.0);
 	return 0;
 }
 
-MLS_CLONES int mls_star_step_a(eng_world *w, mls_star *st, double *x, double Iw_hub[3][3],
-                               core_err *e)
+MLS_CLONES int mls_star_step_a(eng_world *w, mls_star *st, double *x, core_err *e)
 {
 	if (st->ng == 5)
-		return star_step_a(w, st, x, Iw_hub, 5, e);
-	return star_step_a(w, st, x, Iw_hub, st->ng, e);
+		return star_step_a(w, st, x, 5, e);
+	return star_step_a(w, st, x, st->ng, e);
 }
 
 static inline __attribute__((always_inline)) int star_step_b(eng_world *w, mls_star *st, double *x,

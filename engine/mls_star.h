@@ -100,12 +100,11 @@ void mls_star_publish(eng_world *w, const mls_star *st);
  * lam += ihh mu). The rows' right-hand side comes from the chunks' cr with
  * direct rows, else from x. */
 void mls_star_solve(mls_star *st, double *x, int projection, double ihh);
-/* The step's first part: the rows (direct), the hub's world inertia (into
- * Iw_hub), the factorisation, the leaves' and the hub's generalised forces
+/* The step's first part: the rows (direct), the factorisation, the leaves' and the hub's generalised forces
  * and the solve (x: the general path's node-vector layout; without direct
  * rows the rows' right-hand side is in x already). 0, or a core error
  * naming the singular constraint. */
-int mls_star_step_a(eng_world *w, mls_star *st, double *x, double Iw_hub[3][3], core_err *e);
+int mls_star_step_a(eng_world *w, mls_star *st, double *x, core_err *e);
 /* The rest of a step with direct rows, from the solve's x: the hub's and
  * the leaves' semi-implicit Euler, Phi at the new positions (its largest
  * |Phi| into *viol), the projection (def.project) and the finiteness
