@@ -967,10 +967,16 @@ static int fail_diverged(eng_world *w, core_err *e, int worst, double viol)
 }
 
 /* The force elements (springs with their couplings): in the star's lanes
- * when it holds them all. */
+ * when it holds them all; with direct rows and lane forces at the start of
+ * the step that follows (mls_star_step_a: what they write is read there
+ * first, and the sums they add to are the same). */
 void eng_mls_springs(eng_world *w)
 {
 	mls_star *st = &w->mls->star;
+	if (st->on && st->direct && st->lane_forces) {
+		st->springs_due = 1;
+		return;
+	}
 	if (st->on && st->stale)
 		mls_star_load(w, st);
 	if (st->on && st->springs)

@@ -586,9 +586,10 @@ static inline __attribute__((always_inline)) void hub_frame(const eng_body *hb, 
  * with the order, and so does each block: the same values). A row none of
  * whose lanes slides skips the slide terms (they are zeros). */
 static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_star *st,
+                                                            const V Rh[3][3], const V xh[3],
+                                                            const V vh[3], const V wh[3],
                                                             const int ng)
 {
-	const eng_body *hb = &w->body[st->hub];
 	const double h = w->def.dt_s, ih = 1.0 / h;
 	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
 	/* the slides' travel and rate, values at the end of the step */
@@ -596,8 +597,6 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 		*st->slide_sp[n] = st->slide_j[n]->slide_pos;
 		*st->slide_sv[n] = st->slide_j[n]->slide_vel;
 	}
-	V Rh[3][3], xh[3], vh[3], wh[3];
-	hub_frame(hb, Rh, xh, vh, wh);
 	for (int ch = 0; ch < st->nch; ch++) {
 		mls_star_chunk *c = &st->c[ch];
 		for (int r = 0; r < ng; r++) {
@@ -865,11 +864,11 @@ static inline __attribute__((always_inline)) void star_body_rhs(const eng_world 
  * end to the leaf end, the spring force F (+ apart) acts as F e on the leaf
  * and -F e on the hub, whichever end is the spring's body a. With lane
  * forces the leaf's part stays in the lanes (mls_star_body_rhs adds it). */
-static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls_star *st)
+static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls_star *st,
+                                                               const V Rh[3][3], const V xh[3],
+                                                               const V vh[3], const V wh[3])
 {
 	eng_body *hb = &w->body[st->hub];
-	V Rh[3][3], xh[3], vh[3], wh[3];
-	hub_frame(hb, Rh, xh, vh, wh);
 	double len[ENG_MAX_SPRINGS], F[ENG_MAX_SPRINGS];
 	V E[MLS_STAR_CH][3], RH[MLS_STAR_CH][3], RL[MLS_STAR_CH][3];
 	for (int ch = 0; ch < st->nch; ch++) {
@@ -935,7 +934,9 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls
 
 MLS_CLONES void mls_star_springs(eng_world *w, mls_star *st)
 {
-	star_springs(w, st);
+	V Rh[3][3], xh[3], vh[3], wh[3];
+	hub_frame(&w->body[st->hub], Rh, xh, vh, wh);
+	star_springs(w, st, M3V(Rh), xh, vh, wh);
 }
 
 /* ---- the step in two calls ------------------------------------------------------ */
@@ -1009,8 +1010,14 @@ static inline __attribute__((always_inline)) int star_step_a(eng_world *w, mls_s
                                                              const int ng, core_err *e)
 {
 	const eng_body *hb = &w->body[st->hub];
-	if (st->direct)
-		star_rows(w, st, ng);
+	if (st->direct) { /* (and the springs, when eng_mls_springs left them here) */
+		V Rh[3][3], xh[3], vh[3], wh[3];
+		hub_frame(hb, Rh, xh, vh, wh);
+		if (st->springs_due)
+			star_springs(w, st, M3V(Rh), xh, vh, wh);
+		st->springs_due = 0;
+		star_rows(w, st, M3V(Rh), xh, vh, wh, ng);
+	}
 	double Iwc[3][4] __attribute__((aligned(32)));
 	hub_inertia_world(hb, Iwc);
 	int rc = star_factor(w, st, M3C4(Iwc), ng, e);

@@ -81,6 +81,9 @@ typedef struct mls_star {
 	 * the rotors' gyroscopic moments on the leaves stay in the lanes */
 	int lane_forces;
 	int lane_rotors; /* lane forces with rotors */
+	/* direct rows and lane forces: eng_mls_springs leaves the springs to
+	 * mls_star_step_a (with the rows, the hub's frame once) */
+	int springs_due;
 	int rotor_of[MLS_STAR_LEAF];
 	mls_star_chunk c[MLS_STAR_CH];
 	/* hub: M_hub + sum jh^T G^-1 jh = L diag(kd) L^T; L strictly lower, by
@@ -100,7 +103,8 @@ void mls_star_publish(eng_world *w, const mls_star *st);
  * lam += ihh mu). The rows' right-hand side comes from the chunks' cr with
  * direct rows, else from x. */
 void mls_star_solve(mls_star *st, double *x, int projection, double ihh);
-/* The step's first part: the rows (direct), the factorisation, the leaves' and the hub's generalised forces
+/* The step's first part: the springs (when due) and the rows (direct), the
+ * factorisation, the leaves' and the hub's generalised forces
  * and the solve (x: the general path's node-vector layout; without direct
  * rows the rows' right-hand side is in x already). 0, or a core error
  * naming the singular constraint. */
