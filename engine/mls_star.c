@@ -50,6 +50,12 @@ static inline __attribute__((always_inline)) V splat(double a)
 	return (V){a, a, a, a};
 }
 
+/* GCC keeps values it just stored in registers and spills them when they
+ * are used again much later; a fence between phases makes it read them
+ * back from where they were stored instead (a memory operand, no extra
+ * instruction). */
+#define MLS_FENCE() __asm__ volatile("" ::: "memory")
+
 static inline __attribute__((always_inline)) V load4(const double *p)
 {
 	V a;
@@ -301,6 +307,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->y[r][3 + a] = c->ma[s3(a, 0)] * c->jl[r][3] +
 			                 c->ma[s3(a, 1)] * c->jl[r][4] + c->ma[s3(a, 2)] * c->jl[r][5];
 	}
+	MLS_FENCE();
 #pragma GCC unroll 8
 	for (int r = 0; r < ng; r++)
 #pragma GCC unroll 8
@@ -311,6 +318,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				g += c->jl[r][k] * c->y[q][k];
 			c->l[r][q] = g;
 		}
+	MLS_FENCE();
 	/* G = L diag(d) L^T in place; the pivots are checked once at the end
 	 * (the first bad one is named: the ones before it are sound) */
 	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
@@ -366,6 +374,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				s += c->jh[r][a] * t[r];
 			S[scol(a, k)] = s;
 		}
+		MLS_FENCE();
 	}
 	return 0;
 }
