@@ -42,11 +42,25 @@
 #endif
 
 typedef mls_v4 V;
-#define M3V(m) ((const V(*)[3])(m))
+#define M3V(m)  ((const V(*)[3])(m))
+#define M3C4(m) ((const double(*)[4])(m))
 
 static inline __attribute__((always_inline)) V splat(double a)
 {
 	return (V){a, a, a, a};
+}
+
+/* GCC keeps values it just stored in registers and spills them when they
+ * are used again much later; a fence between phases makes it read them
+ * back from where they were stored instead (a memory operand, no extra
+ * instruction). */
+#define MLS_FENCE() __asm__ volatile("" ::: "memory")
+
+static inline __attribute__((always_inline)) V load4(const double *p)
+{
+	V a;
+	memcpy(&a, p, sizeof a);
+	return a;
 }
 
 static inline __attribute__((always_inline)) double hsum(V a)
@@ -293,6 +307,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 			c->y[r][3 + a] = c->ma[s3(a, 0)] * c->jl[r][3] +
 			                 c->ma[s3(a, 1)] * c->jl[r][4] + c->ma[s3(a, 2)] * c->jl[r][5];
 	}
+	MLS_FENCE();
 #pragma GCC unroll 8
 	for (int r = 0; r < ng; r++)
 #pragma GCC unroll 8
@@ -303,6 +318,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				g += c->jl[r][k] * c->y[q][k];
 			c->l[r][q] = g;
 		}
+	MLS_FENCE();
 	/* G = L diag(d) L^T in place; the pivots are checked once at the end
 	 * (the first bad one is named: the ones before it are sound) */
 	V v[MLS_STAR_ROWS], d[MLS_STAR_ROWS];
@@ -358,6 +374,7 @@ chunk_factor(eng_world *w, mls_star *st, int ch, V S[21], const int ng, const in
 				s += c->jh[r][a] * t[r];
 			S[scol(a, k)] = s;
 		}
+		MLS_FENCE();
 	}
 	return 0;
 }
@@ -422,7 +439,7 @@ static inline __attribute__((always_inline)) void chunk_up(mls_star *st, int ch,
 }
 
 static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_star *st,
-                                                             const double Iw[3][3], const int ng,
+                                                             const double Iwc[3][4], const int ng,
                                                              core_err *e)
 {
 	V S[21];
@@ -435,18 +452,21 @@ static inline __attribute__((always_inline)) int star_factor(eng_world *w, mls_s
 	 * 4-7; K0 for columns 0-3 only, the rows above the diagonal unused),
 	 * each entry m + the lanes' sum (m = 0 off the mass blocks) */
 	const eng_body *hb = &w->body[st->hub];
-	const V z = splat(0.0);
+	const V z = splat(0.0), hm = splat(hb->m);
+	/* m in lane j by a mask (inserted from a register, GCC used a register
+	 * form of vmovq that valgrind 3.19 cannot decode) */
+	static const mls_m4 lane[3] = {{-1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, -1, 0}};
 	V K0[4], K1[6];
 #pragma GCC unroll 6
 	for (int j = 0; j < 6; j++) {
 		V m0 = z, m1 = z;
 		if (j < 3)
-			m0[j] = hb->m;
+			m0 = vsel(lane[j], hm, z);
 		if (j == 3)
-			m0[3] = Iw[0][0];
+			m0[3] = Iwc[0][0];
 		if (j >= 3) {
-			m1[0] = j < 5 ? Iw[1][j - 3] : 0.0;
-			m1[1] = Iw[2][j - 3];
+			m1[0] = j < 5 ? Iwc[j - 3][1] : 0.0;
+			m1[1] = Iwc[j - 3][2];
 		}
 		if (j < 4)
 			K0[j] = m0 + hsum4(j <= 0 ? S[scol(0, j)] : z, j <= 1 ? S[scol(1, j)] : z,
@@ -526,19 +546,6 @@ static inline __attribute__((always_inline)) void star_solve(mls_star *st, doubl
 		chunk_up(st, ch, t, ng, proj, ihh);
 }
 
-MLS_CLONES int mls_star_factor(eng_world *w, mls_star *st, const double Iw_hub[3][3],
-                                core_err *e)
-{
-	switch (st->ng) {
-	case 5:
-		return star_factor(w, st, Iw_hub, 5, e);
-	case 6:
-		return star_factor(w, st, Iw_hub, 6, e);
-	default:
-		return star_factor(w, st, Iw_hub, st->ng, e);
-	}
-}
-
 MLS_CLONES void mls_star_solve(mls_star *st, double *x, int projection, double ihh)
 {
 	if (projection) {
@@ -588,9 +595,10 @@ static inline __attribute__((always_inline)) void hub_frame(const eng_body *hb, 
  * with the order, and so does each block: the same values). A row none of
  * whose lanes slides skips the slide terms (they are zeros). */
 static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_star *st,
+                                                            const V Rh[3][3], const V xh[3],
+                                                            const V vh[3], const V wh[3],
                                                             const int ng)
 {
-	const eng_body *hb = &w->body[st->hub];
 	const double h = w->def.dt_s, ih = 1.0 / h;
 	const double b2 = w->def.baumgarte_beta_1_s * w->def.baumgarte_beta_1_s;
 	/* the slides' travel and rate, values at the end of the step */
@@ -598,8 +606,6 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 		*st->slide_sp[n] = st->slide_j[n]->slide_pos;
 		*st->slide_sv[n] = st->slide_j[n]->slide_vel;
 	}
-	V Rh[3][3], xh[3], vh[3], wh[3];
-	hub_frame(hb, Rh, xh, vh, wh);
 	for (int ch = 0; ch < st->nch; ch++) {
 		mls_star_chunk *c = &st->c[ch];
 		for (int r = 0; r < ng; r++) {
@@ -649,14 +655,6 @@ static inline __attribute__((always_inline)) void star_rows(eng_world *w, mls_st
 			c->cr[r] = -pd * ih - b2 * ph;
 		}
 	}
-}
-
-MLS_CLONES void mls_star_rows(eng_world *w, mls_star *st)
-{
-	if (st->ng == 5)
-		star_rows(w, st, 5);
-	else
-		star_rows(w, st, st->ng);
 }
 
 void mls_star_row_jac(const eng_world *w, const mls_star *st, int row, int on_b, double j[6])
@@ -801,7 +799,7 @@ void mls_star_worst(const mls_star *st, double *viol, int *worst)
 	*worst = wj;
 }
 
-int mls_star_finite(const mls_star *st)
+static inline __attribute__((always_inline)) int star_finite(const mls_star *st)
 {
 	mls_m4 ok = {-1, -1, -1, -1};
 	for (int ch = 0; ch < st->nch; ch++) {
@@ -811,6 +809,11 @@ int mls_star_finite(const mls_star *st)
 		ok &= s - s == splat(0.0);
 	}
 	return all4(ok);
+}
+
+int mls_star_finite(const mls_star *st)
+{
+	return star_finite(st);
 }
 
 /* ---- the leaves' forces ----------------------------------------------------- */
@@ -864,22 +867,17 @@ static inline __attribute__((always_inline)) void star_body_rhs(const eng_world 
 	}
 }
 
-MLS_CLONES void mls_star_body_rhs(const eng_world *w, mls_star *st)
-{
-	star_body_rhs(w, st);
-}
-
 /* ---- springs ------------------------------------------------------------------ */
 
 /* eng_springs_apply of world.c in lanes: with e the unit vector from the hub
  * end to the leaf end, the spring force F (+ apart) acts as F e on the leaf
  * and -F e on the hub, whichever end is the spring's body a. With lane
  * forces the leaf's part stays in the lanes (mls_star_body_rhs adds it). */
-static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls_star *st)
+static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls_star *st,
+                                                               const V Rh[3][3], const V xh[3],
+                                                               const V vh[3], const V wh[3])
 {
 	eng_body *hb = &w->body[st->hub];
-	V Rh[3][3], xh[3], vh[3], wh[3];
-	hub_frame(hb, Rh, xh, vh, wh);
 	double len[ENG_MAX_SPRINGS], F[ENG_MAX_SPRINGS];
 	V E[MLS_STAR_CH][3], RH[MLS_STAR_CH][3], RL[MLS_STAR_CH][3];
 	for (int ch = 0; ch < st->nch; ch++) {
@@ -945,5 +943,135 @@ static inline __attribute__((always_inline)) void star_springs(eng_world *w, mls
 
 MLS_CLONES void mls_star_springs(eng_world *w, mls_star *st)
 {
-	star_springs(w, st);
+	V Rh[3][3], xh[3], vh[3], wh[3];
+	hub_frame(&w->body[st->hub], Rh, xh, vh, wh);
+	star_springs(w, st, M3V(Rh), xh, vh, wh);
+}
+
+/* ---- the step in two calls ------------------------------------------------------ */
+
+/* The hub's share of eng_mls_step (the same operations as its loops over
+ * the other bodies): the generalised force, the semi-implicit Euler and the
+ * projection's update. */
+static inline __attribute__((always_inline)) void hub_rhs(const eng_world *w, const mls_star *st,
+                                                          const double Iwc[3][4], double *x)
+{
+	const eng_body *bd = &w->body[st->hub];
+	double *q = x + st->hub_off, Iww[4], g[3];
+	/* I_world w (m3_mul_v's operations), its rows at once */
+	V iww = load4(Iwc[0]) * splat(bd->w[0]) + load4(Iwc[1]) * splat(bd->w[1]) +
+	        load4(Iwc[2]) * splat(bd->w[2]);
+	memcpy(Iww, &iww, sizeof iww);
+	v3_cross(g, bd->w, Iww);
+	for (int k = 0; k < 3; k++) {
+		q[k] = bd->f[k] + bd->m * w->def.gravity_m_s2[k];
+		q[3 + k] = bd->t[k] - g[k];
+	}
+}
+
+static inline __attribute__((always_inline)) void hub_integrate(eng_world *w, const mls_star *st,
+                                                                const double *x)
+{
+	eng_body *bd = &w->body[st->hub];
+	const double h = w->def.dt_s;
+	const double *a = x + st->hub_off;
+	double dth[3];
+	v3_axpy(bd->v, h, a);
+	v3_axpy(bd->w, h, a + 3);
+	v3_axpy(bd->x, h, bd->v);
+	v3_scale(dth, bd->w, h);
+	eng_quat_rotate_inl(bd->q, dth);
+	eng_quat_to_rot_inl(bd->q, bd->R);
+}
+
+static inline __attribute__((always_inline)) void hub_project(eng_world *w, const mls_star *st,
+                                                              const double *x)
+{
+	eng_body *bd = &w->body[st->hub];
+	const double ih = 1.0 / w->def.dt_s;
+	const double *dq = x + st->hub_off;
+	v3_add(bd->x, bd->x, dq);
+	eng_quat_rotate_inl(bd->q, dq + 3);
+	eng_quat_to_rot_inl(bd->q, bd->R);
+	v3_axpy(bd->v, ih, dq);
+	v3_axpy(bd->w, ih, dq + 3);
+}
+
+/* The hub's I_world = R I_body R^T (eng_inertia_world's operations, each
+ * entry's in the same order) by columns: Iwc[k][i] = I_world[i][k], with
+ * T = R I_body by columns on the way. */
+static inline __attribute__((always_inline)) void hub_inertia_world(const eng_body *hb,
+                                                                    double Iwc[3][4])
+{
+	const double(*R)[3] = M3C(hb->R), (*Ib)[3] = M3C(hb->Ib);
+	V Rc[3], Tc[3];
+	for (int j = 0; j < 3; j++)
+		Rc[j] = (V){R[0][j], R[1][j], R[2][j], 0.0};
+	for (int k = 0; k < 3; k++)
+		Tc[k] = Rc[0] * splat(Ib[0][k]) + Rc[1] * splat(Ib[1][k]) + Rc[2] * splat(Ib[2][k]);
+	for (int k = 0; k < 3; k++) {
+		V c = Tc[0] * splat(R[k][0]) + Tc[1] * splat(R[k][1]) + Tc[2] * splat(R[k][2]);
+		memcpy(Iwc[k], &c, sizeof c);
+	}
+}
+
+static inline __attribute__((always_inline)) int star_step_a(eng_world *w, mls_star *st, double *x,
+                                                             const int ng, core_err *e)
+{
+	const eng_body *hb = &w->body[st->hub];
+	if (st->direct) { /* (and the springs, when eng_mls_springs left them here) */
+		V Rh[3][3], xh[3], vh[3], wh[3];
+		hub_frame(hb, Rh, xh, vh, wh);
+		if (st->springs_due)
+			star_springs(w, st, M3V(Rh), xh, vh, wh);
+		st->springs_due = 0;
+		star_rows(w, st, M3V(Rh), xh, vh, wh, ng);
+	}
+	double Iwc[3][4] __attribute__((aligned(32)));
+	hub_inertia_world(hb, Iwc);
+	int rc = star_factor(w, st, M3C4(Iwc), ng, e);
+	if (rc < 0)
+		return rc;
+	star_body_rhs(w, st);
+	hub_rhs(w, st, M3C4(Iwc), x);
+	star_solve(st, x, ng, 0, 0.0);
+	return 0;
+}
+
+MLS_CLONES int mls_star_step_a(eng_world *w, mls_star *st, double *x, core_err *e)
+{
+	if (st->ng == 5)
+		return star_step_a(w, st, x, 5, e);
+	return star_step_a(w, st, x, st->ng, e);
+}
+
+static inline __attribute__((always_inline)) int star_step_b(eng_world *w, mls_star *st, double *x,
+                                                             double *viol, const int ng)
+{
+	hub_integrate(w, st, x);
+	star_integrate(w, st, 0, viol, ng);
+	if (!(*viol <= w->def.max_violation))
+		return 1;
+	if (w->def.project) {
+		const double ih = 1.0 / w->def.dt_s;
+		for (int k = 0; k < 6; k++)
+			x[st->hub_off + k] = 0.0;
+		star_solve(st, x, ng, 1, ih * ih);
+		star_integrate(w, st, 1, NULL, ng);
+		hub_project(w, st, x);
+	}
+	const eng_body *bd = &w->body[st->hub];
+	double sum = bd->x[0] + bd->x[1] + bd->x[2] + bd->v[0] + bd->v[1] + bd->v[2] + bd->w[0] +
+	             bd->w[1] + bd->w[2] + bd->q[0];
+	if (!isfinite(sum) || !star_finite(st))
+		return 2;
+	star_publish(w, st);
+	return 0;
+}
+
+MLS_CLONES int mls_star_step_b(eng_world *w, mls_star *st, double *x, double *viol)
+{
+	if (st->ng == 5)
+		return star_step_b(w, st, x, viol, 5);
+	return star_step_b(w, st, x, viol, st->ng);
 }
