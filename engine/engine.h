@@ -229,13 +229,14 @@ void eng_rotor_add_force_at(eng_world *w, int rotor, const double f_n[3], const 
                             const double m_nm[3]);
 /* Drive torque about the axle between carrier and wheel (reacted by the carrier). */
 void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm);
-/* Four rotors' loads in one call: for i = 0..3 in turn,
- * eng_rotor_add_force_at(rotor[i], f_n[i], p_world[i], m_nm[i]) then
- * eng_rotor_add_drive_torque(rotor[i], drive_nm[i]), the same sums in the
- * same order (the same bits); on the massless engine straight into the
- * accumulators. m_nm is not NULL (zeros for no moment). */
-void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
-                           const double p_world[4][3], const double m_nm[4][3],
+/* Four rotors' loads in one call, the vectors as columns [component][i]:
+ * for i = 0..3 in turn eng_rotor_add_force_at(rotor[i], f_n[.][i],
+ * p_world[.][i], m_nm[.][i]) then eng_rotor_add_drive_torque(rotor[i],
+ * drive_nm[i]), the same sums in the same order (the same bits); on the
+ * massless engine straight into the accumulators. m_nm is not NULL (zeros
+ * for no moment). */
+void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[3][4],
+                           const double p_world[3][4], const double m_nm[3][4],
                            const double drive_nm[4]);
 /* A rotor's world state in one call: its centre, the carrier's velocity
  * there, the axis, the spin (relative to the carrier) and its angle, as

@@ -613,8 +613,8 @@ typedef double w4u __attribute__((vector_size(32), aligned(8), may_alias));
  * operations in the same order as the loop (plain GCC vectors, no
  * contraction), so the same bits. */
 WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
-                                             const double f_n[4][3], const double p_world[4][3],
-                                             const double m_nm[4][3], const double drive_nm[4])
+                                             const double f_n[3][4], const double p_world[3][4],
+                                             const double m_nm[3][4], const double drive_nm[4])
 {
 	eng_rotor *r[4];
 	eng_body *b[4];
@@ -630,8 +630,8 @@ WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
 	for (int k = 0; k < 3; k++) {
 		c[k] = LANES4(cp, k);
 		a[k] = LANES4(ap, k);
-		f[k] = LANES4(f_n, k);
-		d[k] = LANES4(p_world, k) - c[k];
+		f[k] = *(const w4u *)f_n[k];
+		d[k] = *(const w4u *)p_world[k] - c[k];
 		rc[k] = c[k] - LANES4(xp, k);
 	}
 	/* v3_cross(mc, d, f); v3_add(mc, mc, m) */
@@ -639,7 +639,7 @@ WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
 	mc[1] = d[2] * f[0] - d[0] * f[2];
 	mc[2] = d[0] * f[1] - d[1] * f[0];
 	for (int k = 0; k < 3; k++)
-		mc[k] = mc[k] + LANES4(m_nm, k);
+		mc[k] = mc[k] + *(const w4u *)m_nm[k];
 	const w4 ax = a[0] * mc[0] + a[1] * mc[1] + a[2] * mc[2];
 	const w4 nax = -ax;
 	for (int k = 0; k < 3; k++)
@@ -666,13 +666,24 @@ WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
 	}
 }
 
-void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4][3],
-                           const double p_world[4][3], const double m_nm[4][3],
+/* rotor i's column of a 3 x 4 */
+static void column3(const double a[3][4], int i, double o[3])
+{
+	for (int k = 0; k < 3; k++)
+		o[k] = a[k][i];
+}
+
+void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[3][4],
+                           const double p_world[3][4], const double m_nm[3][4],
                            const double drive_nm[4])
 {
 	if (w->kind == ENG_ODE) {
 		for (int i = 0; i < 4; i++) {
-			eng_rotor_add_force_at(w, rotor[i], f_n[i], p_world[i], m_nm[i]);
+			double f[3], p[3], m[3];
+			column3(f_n, i, f);
+			column3(p_world, i, p);
+			column3(m_nm, i, m);
+			eng_rotor_add_force_at(w, rotor[i], f, p, m);
 			eng_rotor_add_drive_torque(w, rotor[i], drive_nm[i]);
 		}
 		return;
@@ -697,10 +708,13 @@ void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[4]
 			eng_point_world(w, r->carrier, r->pc, c);
 			m3_mul_v(a, b->R, r->ac);
 		}
-		const double *f = f_n[i];
-		v3_sub(d, p_world[i], c);
+		double f[3], p[3], m[3];
+		column3(f_n, i, f);
+		column3(p_world, i, p);
+		column3(m_nm, i, m);
+		v3_sub(d, p, c);
 		v3_cross(mc, d, f);
-		v3_add(mc, mc, m_nm[i]);
+		v3_add(mc, mc, m);
 		double ax = v3_dot(a, mc);
 		v3_axpy(mc, -ax, a);
 		v3_sub(rc, c, b->x);

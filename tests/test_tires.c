@@ -1523,7 +1523,8 @@ static int batch_equals_single_tyre(void)
 			veh_tire_pack4 pk;
 			veh_tire_pack4_init(&pk, lane_def);
 			for (int step = 0; step < 3; step++) {
-				veh_tire_output o1[4], o4[4];
+				veh_tire_output o1[4];
+			veh_tire_output4 o4;
 				int rc1 = 0, mask = -1;
 				for (int w = 0; w < 4; w++)
 					if (veh_tire_forces(lane_def[w], &st1[w], &in[w], &o1[w]))
@@ -1661,10 +1662,29 @@ static int world_equal(const veh_tire_world4 *wo, int w, const double f[3], cons
                        const double p[3])
 {
 	for (int k = 0; k < 3; k++)
-		if (!same_bits(f[k], wo->f_n[w][k]) || !same_bits(m[k], wo->m_nm[w][k]) ||
-		    !same_bits(p[k], wo->point_m[w][k]))
+		if (!same_bits(f[k], wo->f_n[k][w]) || !same_bits(m[k], wo->m_nm[k][w]) ||
+		    !same_bits(p[k], wo->point_m[k][w]))
 			return 0;
 	return 1;
+}
+
+/* wheel w of the pass's columns as one tyre's output */
+static veh_tire_output output_of(const veh_tire_output4 *o, int w)
+{
+	veh_tire_output r = {
+	        .fx_n = o->fx_n[w],
+	        .fy_n = o->fy_n[w],
+	        .fz_n = o->fz_n[w],
+	        .mz_nm = o->mz_nm[w],
+	        .slip_angle_rad = o->slip_angle_rad[w],
+	        .slip_ratio = o->slip_ratio[w],
+	        .slip_angle_eff_rad = o->slip_angle_eff_rad[w],
+	        .slip_ratio_eff = o->slip_ratio_eff[w],
+	        .pneumatic_trail_m = o->pneumatic_trail_m[w],
+	        .residual_torque_nm = o->residual_torque_nm[w],
+	        .effective_radius_m = o->effective_radius_m[w],
+	};
+	return r;
 }
 
 /* veh_tire_forces4_road (AVX2 and portable) gives each wheel what the
@@ -1698,13 +1718,15 @@ static int road_batch_check(const veh_tire_def defs[4], int known)
 		int path = run & 1, ri = (run >> 1) & 1;
 		const veh_tire_def *lane_def[4];
 		double r0[4];
-		veh_tire_state st1[4], st4[4];
+		veh_tire_state st1[4];
+		veh_tire_state4 st4;
 		for (int w = 0; w < 4; w++) {
 			lane_def[w] = &defs[(w + run / 4) % 4];
 			r0[w] = lane_def[w]->unloaded_radius_m;
 			st1[w].lat_deflection_m = lcg_uniform(&seed, -0.01, 0.01);
 			st1[w].long_deflection_m = lcg_uniform(&seed, -0.005, 0.005);
-			st4[w] = st1[w];
+			st4.lat_deflection_m[w] = st1[w].lat_deflection_m;
+			st4.long_deflection_m[w] = st1[w].long_deflection_m;
 		}
 		veh_tire_pack4 pk;
 		veh_tire_pack4_init(&pk, lane_def);
@@ -1714,7 +1736,8 @@ static int road_batch_check(const veh_tire_def defs[4], int known)
 			random_wheels(&seed, r0, &wl);
 			if (run == 199 && step == 3)
 				wl.centre_vel_m_s[1][2] = NAN; /* one bad wheel */
-			veh_tire_output o1[4], o4[4];
+			veh_tire_output o1[4];
+			veh_tire_output4 o4;
 			double f[4][3], m[4][3], p[4][3];
 			int rc1 = 0, mask = -1;
 			for (int w = 0; w < 4; w++) {
@@ -1726,20 +1749,21 @@ static int road_batch_check(const veh_tire_def defs[4], int known)
 				on_edge += surface != VEH_SURFACE_PAVED;
 			}
 			veh_tire_world4 wo;
-			int rc4 = path ? veh_tire_forces4_road_portable(&pk, &roads[ri], &wl, st4,
-			                                                o4, &wo, &mask)
-			               : veh_tire_forces4_road(&pk, &roads[ri], &wl, st4, o4, &wo,
+			int rc4 = path ? veh_tire_forces4_road_portable(&pk, &roads[ri], &wl, &st4,
+			                                                &o4, &wo, &mask)
+			               : veh_tire_forces4_road(&pk, &roads[ri], &wl, &st4, &o4, &wo,
 			                                       &mask);
 			ENSURE(mask == rc1 && (rc4 != CORE_OK) == (rc1 != 0));
 			ENSURE(run < 199 || step < 3 || rc1 == 1 << 2);
 			for (int w = 0; w < 4; w++) {
-				if (!outputs_equal(&o1[w], &o4[w]) ||
-				    !same_bits(st1[w].lat_deflection_m, st4[w].lat_deflection_m) ||
+				const veh_tire_output o4w = output_of(&o4, w);
+				if (!outputs_equal(&o1[w], &o4w) ||
+				    !same_bits(st1[w].lat_deflection_m, st4.lat_deflection_m[w]) ||
 				    !same_bits(st1[w].long_deflection_m,
-				               st4[w].long_deflection_m) ||
+				               st4.long_deflection_m[w]) ||
 				    (!(rc1 >> w & 1) && !world_equal(&wo, w, f[w], m[w], p[w]))) {
 					printf("run %d step %d wheel %d: fy %.17g vs %.17g\n", run,
-					       step, w, o1[w].fy_n, o4[w].fy_n);
+					       step, w, o1[w].fy_n, o4w.fy_n);
 					ENSURE(0);
 				}
 				compared++;

@@ -576,9 +576,16 @@ static int batched_loads_and_read_back_match(void)
 					veh_mb_apply_wheel_force(mb[0], w, f[w], m[w], at[w]);
 					veh_mb_apply_wheel_torque(mb[0], w, drive[w]);
 				}
-				veh_mb_apply_wheel_loads(mb[1], (const double(*)[3])f,
-				                         (const double(*)[3])m,
-				                         (const double(*)[3])at, drive);
+				double fc[3][4], mc[3][4], atc[3][4]; /* the columns */
+				for (int w = 0; w < 4; w++)
+					for (int k = 0; k < 3; k++) {
+						fc[k][w] = f[w][k];
+						mc[k][w] = m[w][k];
+						atc[k][w] = at[w][k];
+					}
+				veh_mb_apply_wheel_loads(mb[1], (const double(*)[4])fc,
+				                         (const double(*)[4])mc,
+				                         (const double(*)[4])atc, drive);
 				for (int k = 0; k < 2; k++) {
 					veh_mb_set_rack(mb[k], rack, rate);
 					ENSURE(veh_mb_step(mb[k], &e) == 0);

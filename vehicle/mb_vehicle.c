@@ -1183,11 +1183,11 @@ void veh_mb_apply_wheel_torque(veh_mb *mb, int wheel, double drive_nm)
 	eng_rotor_add_drive_torque(mb->w, mb->rotor[wheel], drive_nm);
 }
 
-void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[4][3], const double m_world[4][3],
-                              const double at_world[4][3], const double drive_nm[4])
+void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[3][4], const double m_world[3][4],
+                              const double at_world[3][4], const double drive_nm[4])
 {
 	for (int w = 0; w < 4; w++)
-		CORE_ASSERT(isfinite(f_world[w][0] + f_world[w][1] + f_world[w][2]) &&
+		CORE_ASSERT(isfinite(f_world[0][w] + f_world[1][w] + f_world[2][w]) &&
 		            isfinite(drive_nm[w]));
 	eng_rotor_add_forces4(mb->w, mb->rotor, f_world, at_world, m_world, drive_nm);
 }

@@ -142,11 +142,12 @@ void veh_mb_apply_wheel_force(veh_mb *mb, int wheel, const double f_world[3],
                               const double m_world[3], const double at_world[3]);
 /* Drive (+) or brake (-) torque about the spin axis, reacted by the upright. */
 void veh_mb_apply_wheel_torque(veh_mb *mb, int wheel, double drive_nm);
-/* The four wheels' loads in one call (eng_rotor_add_forces4): for each wheel
- * in turn veh_mb_apply_wheel_force and veh_mb_apply_wheel_torque, the same
- * bits; m_world is not NULL here. */
-void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[4][3], const double m_world[4][3],
-                              const double at_world[4][3], const double drive_nm[4]);
+/* The four wheels' loads in one call (eng_rotor_add_forces4), the vectors
+ * as columns [component][wheel] (veh_tire_world4's): for each wheel in turn
+ * veh_mb_apply_wheel_force and veh_mb_apply_wheel_torque, the same bits;
+ * m_world is not NULL here. */
+void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[3][4], const double m_world[3][4],
+                              const double at_world[3][4], const double drive_nm[4]);
 
 /* One step. CORE_ENUM with a message naming the constraint on a singular
  * constraint or divergence; the state is then that of before the step. */

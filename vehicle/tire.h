@@ -212,7 +212,7 @@ int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
  * (veh_tire_forces) and the force and moment in world axes
  * (veh_tire_output_world), each wheel's numbers those functions' bit for
  * bit, the wheels as the lanes of a vector. The wheels' kinematics come as
- * columns: [component][wheel]. */
+ * columns, [component][wheel], and the results go out so. */
 typedef struct veh_tire_wheels4 {
 	double centre_m[3][4];       /* wheel centres, world */
 	double centre_vel_m_s[3][4]; /* their velocities */
@@ -221,21 +221,35 @@ typedef struct veh_tire_wheels4 {
 	double dt_s;                 /* the step */
 } veh_tire_wheels4;
 
+/* The pass's states and results in columns too, [wheel] or
+ * [component][wheel]: the lanes stored as they are, one store a field. */
+typedef struct veh_tire_state4 {
+	double lat_deflection_m[4], long_deflection_m[4]; /* veh_tire_state's, per wheel */
+} veh_tire_state4;
+
+typedef struct veh_tire_output4 {
+	/* veh_tire_output's fields, per wheel; fx fy fz mz first, in veh_state's
+	 * channel order (vehicle.h), so the vehicle copies them as one block */
+	double fx_n[4], fy_n[4], fz_n[4], mz_nm[4];
+	double slip_angle_rad[4], slip_ratio[4], slip_angle_eff_rad[4], slip_ratio_eff[4];
+	double pneumatic_trail_m[4], residual_torque_nm[4], effective_radius_m[4];
+} veh_tire_output4;
+
 typedef struct veh_tire_world4 {
-	double f_n[4][3];     /* force at the contact point, world */
-	double m_nm[4][3];    /* moment about the road normal, world */
-	double point_m[4][3]; /* contact point: foot of the normal from the centre */
+	double f_n[3][4];     /* force at the contact point, world */
+	double m_nm[3][4];    /* moment about the road normal, world */
+	double point_m[3][4]; /* contact point: foot of the normal from the centre */
 } veh_tire_world4;
 
 /* Returns CORE_OK, or CORE_ENUM as veh_tire_forces4 (*bad_mask likewise).
  * The road is read only; the tyres' radii are the pack's. */
 int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const veh_tire_wheels4 *wl,
-                          veh_tire_state st[4], veh_tire_output out[4], veh_tire_world4 *wo,
+                          veh_tire_state4 *st, veh_tire_output4 *out, veh_tire_world4 *wo,
                           int *bad_mask);
 /* The same without the AVX2 clone, for tests. */
 int veh_tire_forces4_road_portable(const veh_tire_pack4 *p, const veh_road *road,
-                                   const veh_tire_wheels4 *wl, veh_tire_state st[4],
-                                   veh_tire_output out[4], veh_tire_world4 *wo, int *bad_mask);
+                                   const veh_tire_wheels4 *wl, veh_tire_state4 *st,
+                                   veh_tire_output4 *out, veh_tire_world4 *wo, int *bad_mask);
 
 /* Pure-slip curves of the MF (no relaxation, no combined slip), in ISO signs:
  * Fy(alpha) < 0 for alpha > 0. For tests and plots. */

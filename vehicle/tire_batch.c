@@ -125,14 +125,14 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #define TIRE_BATCH_SCATTER TKF(tire_scatter)(st, out, lat, lon, &to);
 
 /* four wheels on the road: the road under each (flat: no query), the lanes'
- * step, the states, outputs and world forces back */
+ * step, the states, outputs and world forces stored as columns (a store a
+ * field: the lanes as they are) */
+#define TK_PUT(dst, v) memcpy((dst), &(v), sizeof(T))
 #define TIRE_ROAD_BODY                                                                             \
 	{                                                                                          \
 		TKF(tire_out) to;                                                                  \
-		T lat = {st[0].lat_deflection_m, st[1].lat_deflection_m, st[2].lat_deflection_m,   \
-		         st[3].lat_deflection_m};                                                  \
-		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
-		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
+		T lat = TKF(tk_load)(st->lat_deflection_m);                                        \
+		T lon = TKF(tk_load)(st->long_deflection_m);                                       \
 		T f[3], m[3], pt[3];                                                               \
 		M bad;                                                                             \
 		if (veh_road_is_flat(road) && def->all_mf_ellipse) {                               \
@@ -151,13 +151,24 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 			TKF(tire_wheel_road)(road, wl, &tw);                                       \
 			bad = TKF(tire_road_step)(def, 0, &lat, &lon, &tw, &to, f, m, pt);         \
 		}                                                                                  \
-		TIRE_BATCH_SCATTER                                                                 \
-		for (int w = 0; w < 4; w++)                                                        \
-			for (int i = 0; i < 3; i++) {                                              \
-				wo->f_n[w][i] = f[i][w];                                           \
-				wo->m_nm[w][i] = m[i][w];                                          \
-				wo->point_m[w][i] = pt[i][w];                                      \
-			}                                                                          \
+		TK_PUT(st->lat_deflection_m, lat);                                                 \
+		TK_PUT(st->long_deflection_m, lon);                                                \
+		TK_PUT(out->fx_n, to.fx);                                                          \
+		TK_PUT(out->fy_n, to.fy);                                                          \
+		TK_PUT(out->fz_n, to.fz);                                                          \
+		TK_PUT(out->mz_nm, to.mz);                                                         \
+		TK_PUT(out->slip_angle_rad, to.alpha);                                             \
+		TK_PUT(out->slip_ratio, to.kappa);                                                 \
+		TK_PUT(out->slip_angle_eff_rad, to.alpha_eff);                                     \
+		TK_PUT(out->slip_ratio_eff, to.kappa_eff);                                         \
+		TK_PUT(out->pneumatic_trail_m, to.trail);                                          \
+		TK_PUT(out->residual_torque_nm, to.mzr);                                           \
+		TK_PUT(out->effective_radius_m, to.re);                                            \
+		for (int i = 0; i < 3; i++) {                                                      \
+			TK_PUT(wo->f_n[i], f[i]);                                                  \
+			TK_PUT(wo->m_nm[i], m[i]);                                                 \
+			TK_PUT(wo->point_m[i], pt[i]);                                             \
+		}                                                                                  \
 		return TKF(tk_movemask)(bad);                                                      \
 	}
 
@@ -233,7 +244,7 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
                      veh_tire_output *out) TIRE_BATCH_BODY
 
         static int road4_v(const veh_tire_pack4 *def, const veh_road *road,
-                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           const veh_tire_wheels4 *wl, veh_tire_state4 *st, veh_tire_output4 *out,
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
@@ -315,7 +326,7 @@ static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
                      veh_tire_output *out) TIRE_BATCH_BODY
 
         static int road4_a(const veh_tire_pack4 *def, const veh_road *road,
-                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           const veh_tire_wheels4 *wl, veh_tire_state4 *st, veh_tire_output4 *out,
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
@@ -347,7 +358,7 @@ int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
 }
 
 int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const veh_tire_wheels4 *wl,
-                          veh_tire_state st[4], veh_tire_output out[4], veh_tire_world4 *wo,
+                          veh_tire_state4 *st, veh_tire_output4 *out, veh_tire_world4 *wo,
                           int *bad_mask)
 {
 #ifdef TIRE_HAVE_AVX2
@@ -358,8 +369,8 @@ int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const v
 }
 
 int veh_tire_forces4_road_portable(const veh_tire_pack4 *p, const veh_road *road,
-                                   const veh_tire_wheels4 *wl, veh_tire_state st[4],
-                                   veh_tire_output out[4], veh_tire_world4 *wo, int *bad_mask)
+                                   const veh_tire_wheels4 *wl, veh_tire_state4 *st,
+                                   veh_tire_output4 *out, veh_tire_world4 *wo, int *bad_mask)
 {
 	return finish(road4_v(p, road, wl, st, out, wo), bad_mask);
 }

@@ -56,10 +56,10 @@ struct veh {
 	veh_mb *mb;
 	steer_system steer;
 	steer_output so;
-	veh_tire_state ts[4];
+	veh_tire_state4 ts; /* the four tyres' states and outputs, in columns */
 	const veh_tire_def *tire[4];
 	veh_tire_pack4 tire_pack; /* the four tyres' coefficients, for veh_tire_forces4 */
-	veh_tire_output to[4];
+	veh_tire_output4 to;
 	/* read after each multibody step (veh_mb_read_back4): the next tyre
 	 * pass's inputs, and the rest of the wheels' state */
 	veh_tire_wheels4 wl;
@@ -300,9 +300,12 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 	v->steer.term_off = v->def.steer_term_off;
 	veh_mb_set_state_at_rest(v->mb, cd->speed_mps);
 	for (int w = 0; w < 4; w++) {
-		veh_tire_state_init(&v->ts[w]);
+		veh_tire_state s0;
+		veh_tire_state_init(&s0);
+		v->ts.lat_deflection_m[w] = s0.lat_deflection_m;
+		v->ts.long_deflection_m[w] = s0.long_deflection_m;
 		v->tire[w] = w < 2 ? &v->def.front.tire : &v->def.rear.tire;
-		v->to[w].fz_n = axle_static_fz(&v->def, w < 2);
+		v->to.fz_n[w] = axle_static_fz(&v->def, w < 2);
 	}
 	veh_tire_pack4_init(&v->tire_pack, v->tire);
 	v->wl.dt_s = v->def.dt_s;
@@ -378,13 +381,17 @@ static void read_state(veh *v)
 	memcpy(s->wheel_spin_rad, v->wx.spin_angle_rad, sizeof s->wheel_spin_rad);
 	memcpy(s->wheel_omega_rad_s, v->wl.spin_rad_s, sizeof s->wheel_omega_rad_s);
 	memcpy(s->susp_travel_m, v->wx.susp_travel_m, sizeof s->susp_travel_m);
-	for (int w = 0; w < 4; w++) {
-		s->tire_fx_n[w] = v->to[w].fx_n;
-		s->tire_fy_n[w] = v->to[w].fy_n;
-		s->tire_fz_n[w] = v->to[w].fz_n;
-		s->tire_mz_nm[w] = v->to[w].mz_nm;
-		s->slip_angle_rad[w] = v->to[w].slip_angle_rad;
-	}
+	/* fx fy fz mz: one block in both (veh_tire_output4, veh_state) */
+	_Static_assert(offsetof(veh_state, tire_mz_nm) - offsetof(veh_state, tire_fx_n) ==
+	                       offsetof(veh_tire_output4, mz_nm) &&
+	                       offsetof(veh_state, tire_fy_n) - offsetof(veh_state, tire_fx_n) ==
+	                               offsetof(veh_tire_output4, fy_n) &&
+	                       offsetof(veh_state, tire_fz_n) - offsetof(veh_state, tire_fx_n) ==
+	                               offsetof(veh_tire_output4, fz_n) &&
+	                       offsetof(veh_tire_output4, fx_n) == 0,
+	               "veh_state's tyre forces in veh_tire_output4's order");
+	memcpy(s->tire_fx_n, v->to.fx_n, 16 * sizeof(double));
+	memcpy(s->slip_angle_rad, v->to.slip_angle_rad, sizeof s->slip_angle_rad);
 	s->rack_pos_m = veh_mb_rack_pos_m(v->mb);
 	s->rack_force_n = cs.rack_force_n;
 	s->steer_angle_rad = v->so.sw_angle_rad;
@@ -511,24 +518,24 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	veh_tire_world4 wo;
 	int bad_tyres = 0;
 	/* v->wl: the wheels' state read after the last step */
-	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &v->wl, v->ts, v->to, &wo, &bad_tyres) !=
+	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &v->wl, &v->ts, &v->to, &wo, &bad_tyres) !=
 	    CORE_OK)
 		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
 		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
 	const double drag_share = 0.25 * drag;
 	double drive_nm[4];
+	/* aero drag shared over the four wheel centres, along -heading */
+	for (int k = 0; k < 3; k++)
+		for (int w = 0; w < 4; w++)
+			wo.f_n[k][w] -= drag_share * v->wx.heading[k][w];
 	for (int w = 0; w < 4; w++) {
-		double *f = wo.f_n[w];
-		/* aero drag shared over the four wheel centres, along -heading */
-		for (int k = 0; k < 3; k++)
-			f[k] -= drag_share * v->wx.heading[k][w];
 		/* drive / brake plus rolling resistance at the wheel */
-		double rr = d->rolling_coefficient * v->to[w].fz_n * v->tire[w]->unloaded_radius_m *
+		double rr = d->rolling_coefficient * v->to.fz_n[w] * v->tire[w]->unloaded_radius_m *
 		            smooth_sign(v->wl.spin_rad_s[w], 1.0);
 		drive_nm[w] = in->wheel_torque_nm[w] - rr;
 	}
-	veh_mb_apply_wheel_loads(v->mb, (const double(*)[3])wo.f_n, (const double(*)[3])wo.m_nm,
-	                         (const double(*)[3])wo.point_m, drive_nm);
+	veh_mb_apply_wheel_loads(v->mb, (const double(*)[4])wo.f_n, (const double(*)[4])wo.m_nm,
+	                         (const double(*)[4])wo.point_m, drive_nm);
 	long long t1 = v->cd.time_steps > 1 ? core_now_ns() : 0;
 	/* 4: the steering system, sub-stepped (seed 001: 0.1 ms in 1 ms) */
 	steer_input si;
@@ -539,9 +546,9 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	if (d->feedback == VEH_FEEDBACK_KINGPIN) {
 		si.feedback = STEER_FEEDBACK_KINGPIN;
 		for (int k = 0; k < 2; k++) {
-			si.fz_n[k] = v->to[k].fz_n;
-			si.fy_n[k] = v->to[k].fy_n;
-			si.mz_nm[k] = v->to[k].mz_nm;
+			si.fz_n[k] = v->to.fz_n[k];
+			si.fy_n[k] = v->to.fy_n[k];
+			si.mz_nm[k] = v->to.mz_nm[k];
 		}
 	} else {
 		si.feedback = STEER_FEEDBACK_RACK_FORCE;
