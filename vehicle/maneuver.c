@@ -188,6 +188,16 @@ void veh_maneuver_describe(const veh_maneuver_def *d, char *buf, size_t cap)
 	}
 }
 
+/* End of a periodic input: a whole number of cycles when at least one fits. */
+static double periodic_end(const veh_maneuver_def *d)
+{
+	double span = d->duration_s - d->start_s;
+	double n = floor(span * d->frequency_hz + 1e-9);
+	if (d->kind == VEH_MAN_WEAVE && n >= 2.0 && span - n / d->frequency_hz < 0.5)
+		n -= 1.0; /* keep some straight running after the last cycle */
+	return n >= 1.0 ? d->start_s + n / d->frequency_hz : d->duration_s;
+}
+
 int veh_maneuver_init(veh_maneuver *m, const veh_maneuver_def *def, core_err *e)
 {
 	memset(m, 0, sizeof *m);
@@ -260,17 +270,13 @@ int veh_maneuver_init(veh_maneuver *m, const veh_maneuver_def *def, core_err *e)
 		return core_errorf(e, CORE_ERANGE, "step: rate must be > 0");
 	if (d->start_s < 0.0)
 		d->start_s = 0.0;
+	/* what veh_maneuver_eval would form from def each step: once */
+	if (d->kind == VEH_MAN_WEAVE || d->kind == VEH_MAN_SLALOM)
+		m->periodic_end_s = periodic_end(d);
+	const double w = 2.0 * CORE_PI * d->robot_hz;
+	m->robot_w2 = w * w;
+	m->robot_2w = 2.0 * w;
 	return CORE_OK;
-}
-
-/* End of a periodic input: a whole number of cycles when at least one fits. */
-static double periodic_end(const veh_maneuver_def *d)
-{
-	double span = d->duration_s - d->start_s;
-	double n = floor(span * d->frequency_hz + 1e-9);
-	if (d->kind == VEH_MAN_WEAVE && n >= 2.0 && span - n / d->frequency_hz < 0.5)
-		n -= 1.0; /* keep some straight running after the last cycle */
-	return n >= 1.0 ? d->start_s + n / d->frequency_hz : d->duration_s;
 }
 
 void veh_maneuver_window(const veh_maneuver_def *d, double *t0, double *t1)
@@ -292,8 +298,9 @@ void veh_maneuver_window(const veh_maneuver_def *d, double *t0, double *t1)
 }
 
 /* The open-loop shape, in units of the amplitude (1 = amplitude). */
-static double shape(const veh_maneuver_def *d, double t)
+static double shape(const veh_maneuver *m, double t)
 {
+	const veh_maneuver_def *d = &m->def;
 	double tau = t - d->start_s;
 	if (tau < 0.0)
 		return 0.0;
@@ -301,7 +308,7 @@ static double shape(const veh_maneuver_def *d, double t)
 	switch (d->kind) {
 	case VEH_MAN_WEAVE:
 	case VEH_MAN_SLALOM:
-		if (t >= periodic_end(d))
+		if (t >= m->periodic_end_s) /* periodic_end(d) */
 			return 0.0;
 		return sin(w * tau);
 	case VEH_MAN_STEP: {
@@ -352,8 +359,8 @@ void veh_maneuver_eval(veh_maneuver *m, const veh_maneuver_obs *o, double dt_s,
 		return;
 	/* critically damped servo y'' = w^2 (u - y) - 2 w y' (semi-implicit Euler) */
 	double u = d->input == VEH_INPUT_ANGLE ? out->steer_angle_rad : out->steer_torque_nm;
-	double w = 2.0 * CORE_PI * d->robot_hz;
-	m->robot_yd += dt_s * (w * w * (u - m->robot_y) - 2.0 * w * m->robot_yd);
+	/* w = 2 pi robot_hz: robot_w2 = w w, robot_2w = 2 w (veh_maneuver_init) */
+	m->robot_yd += dt_s * (m->robot_w2 * (u - m->robot_y) - m->robot_2w * m->robot_yd);
 	m->robot_y += dt_s * m->robot_yd;
 	if (d->input == VEH_INPUT_ANGLE)
 		out->steer_angle_rad = m->robot_y;
@@ -412,7 +419,7 @@ static void eval_raw(veh_maneuver *m, const veh_maneuver_obs *o, double dt_s, ve
 		                       d->arm_damping_nms_rad * o->steer_rate_rad_s;
 		return;
 	}
-	double s = shape(d, o->t_s) * d->amplitude;
+	double s = shape(m, o->t_s) * d->amplitude;
 	if (d->input == VEH_INPUT_ANGLE)
 		out->steer_angle_rad = s;
 	else

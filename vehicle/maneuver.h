@@ -104,6 +104,10 @@ typedef struct veh_maneuver {
 	double integ;             /* path controller integrator */
 	double path_curv_f;       /* filtered measured curvature */
 	double robot_y, robot_yd; /* steering-robot servo state */
+	/* formed once by veh_maneuver_init from def: the weave's and slalom's
+	 * end (a whole number of cycles), the servo's w^2 and 2 w */
+	double periodic_end_s;
+	double robot_w2, robot_2w;
 } veh_maneuver;
 
 /* What the maneuver sees of the vehicle. */
