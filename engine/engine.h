@@ -229,13 +229,23 @@ void eng_rotor_add_force_at(eng_world *w, int rotor, const double f_n[3], const 
                             const double m_nm[3]);
 /* Drive torque about the axle between carrier and wheel (reacted by the carrier). */
 void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm);
+/* Four rotors taken together (eng_rotor_add_forces4, eng_rotor_get_states4):
+ * rotor i and its carrier, and whether they are four distinct rotors on four
+ * distinct carriers (then their loads meet in no accumulator and may be
+ * summed side by side), decided once by eng_rotor4_init: a rotor's carrier
+ * is fixed when the rotor is added. */
+typedef struct eng_rotor4 {
+	int rotor[4], carrier[4];
+	int distinct;
+} eng_rotor4;
+void eng_rotor4_init(const eng_world *w, const int rotor[4], eng_rotor4 *s);
 /* Four rotors' loads in one call, the vectors as columns [component][i]:
  * for i = 0..3 in turn eng_rotor_add_force_at(rotor[i], f_n[.][i],
  * p_world[.][i], m_nm[.][i]) then eng_rotor_add_drive_torque(rotor[i],
  * drive_nm[i]), the same sums in the same order (the same bits); on the
  * massless engine straight into the accumulators. m_nm is not NULL (zeros
  * for no moment). */
-void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[3][4],
+void eng_rotor_add_forces4(eng_world *w, const eng_rotor4 *s, const double f_n[3][4],
                            const double p_world[3][4], const double m_nm[3][4],
                            const double drive_nm[4]);
 /* A rotor's world state in one call: its centre, the carrier's velocity
@@ -246,7 +256,7 @@ void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
                          double centre_vel_m_s[3], double axis[3], double *spin_rad_s,
                          double *angle_rad);
 /* eng_rotor_get_state of four rotors, lane i holding rotor[i]: the same bits. */
-void eng_rotor_get_states4(const eng_world *w, const int rotor[4], double centre_m[3][4],
+void eng_rotor_get_states4(const eng_world *w, const eng_rotor4 *s, double centre_m[3][4],
                            double centre_vel_m_s[3][4], double axis[3][4], double spin_rad_s[4],
                            double angle_rad[4]);
 double eng_rotor_spin_rad_s(const eng_world *w, int rotor); /* relative to the carrier */

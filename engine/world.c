@@ -577,20 +577,22 @@ void eng_rotor_add_drive_torque(eng_world *w, int rotor, double t_nm)
 	eng_body_add_torque(w, r->carrier, t);
 }
 
-/* Four different rotors on four different carriers: their loads do not
- * meet in one accumulator, so they may be summed side by side. */
-static int rotors4_distinct(const eng_world *w, const int rotor[4])
+void eng_rotor4_init(const eng_world *w, const int rotor[4], eng_rotor4 *s)
 {
+	/* four different rotors on four different carriers: their loads do not
+	 * meet in one accumulator, so they may be summed side by side */
 	_Static_assert(ENG_MAX_BODIES <= 32 && ENG_MAX_ROTORS <= 32, "one bit a body, a rotor");
 	unsigned rm = 0, cm = 0, dup = 0;
 	for (int i = 0; i < 4; i++) {
 		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
-		const unsigned rb = 1u << rotor[i], cb = 1u << w->rotor[rotor[i]].carrier;
+		s->rotor[i] = rotor[i];
+		s->carrier[i] = w->rotor[rotor[i]].carrier;
+		const unsigned rb = 1u << rotor[i], cb = 1u << s->carrier[i];
 		dup |= (rm & rb) | (cm & cb);
 		rm |= rb;
 		cm |= cb;
 	}
-	return !dup;
+	s->distinct = !dup;
 }
 
 /* Built for AVX2 (a lane vector is one register) and for the baseline
@@ -612,15 +614,15 @@ typedef double w4u __attribute__((vector_size(32), aligned(8), may_alias));
  * carriers' state published (massless): wheel i in lane i, the same
  * operations in the same order as the loop (plain GCC vectors, no
  * contraction), so the same bits. */
-WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const int rotor[4],
+WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const eng_rotor4 *s,
                                              const double f_n[3][4], const double p_world[3][4],
                                              const double m_nm[3][4], const double drive_nm[4])
 {
 	eng_rotor *r[4];
 	eng_body *b[4];
 	for (int i = 0; i < 4; i++) {
-		r[i] = &w->rotor[rotor[i]];
-		b[i] = &w->body[r[i]->carrier];
+		r[i] = &w->rotor[s->rotor[i]];
+		b[i] = &w->body[s->carrier[i]];
 	}
 	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
 	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
@@ -673,10 +675,11 @@ static void column3(const double a[3][4], int i, double o[3])
 		o[k] = a[k][i];
 }
 
-void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[3][4],
+void eng_rotor_add_forces4(eng_world *w, const eng_rotor4 *s, const double f_n[3][4],
                            const double p_world[3][4], const double m_nm[3][4],
                            const double drive_nm[4])
 {
+	const int *rotor = s->rotor;
 	if (w->kind == ENG_ODE) {
 		for (int i = 0; i < 4; i++) {
 			double f[3], p[3], m[3];
@@ -692,8 +695,8 @@ void eng_rotor_add_forces4(eng_world *w, const int rotor[4], const double f_n[3]
 	 * engine, operation for operation: the carrier's torque sums the moment
 	 * of the force about its centre of mass, the bearing's moment and the
 	 * drive's reaction, in that order */
-	if (w->rotor_world && rotors4_distinct(w, rotor)) {
-		rotor_forces4_lanes(w, rotor, f_n, p_world, m_nm, drive_nm);
+	if (w->rotor_world && s->distinct) {
+		rotor_forces4_lanes(w, s, f_n, p_world, m_nm, drive_nm);
 		return;
 	}
 	for (int i = 0; i < 4; i++) {
@@ -749,7 +752,7 @@ void eng_rotor_get_state(const eng_world *w, int rotor, double centre_m[3],
 /* eng_rotor_get_state's rotor_world branch for four rotors, lane i rotor i:
  * eng_point_vel's operations lane for lane (plain GCC vectors, no
  * contraction), so its bits. */
-WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const int rotor[4],
+WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const eng_rotor4 *s,
                                              double centre_m[3][4], double centre_vel_m_s[3][4],
                                              double axis[3][4], double spin_rad_s[4],
                                              double angle_rad[4])
@@ -757,8 +760,8 @@ WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const int rotor
 	const eng_rotor *r[4];
 	const eng_body *b[4];
 	for (int i = 0; i < 4; i++) {
-		r[i] = &w->rotor[rotor[i]];
-		b[i] = &w->body[r[i]->carrier];
+		r[i] = &w->rotor[s->rotor[i]];
+		b[i] = &w->body[s->carrier[i]];
 	}
 	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
 	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
@@ -784,15 +787,15 @@ WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const int rotor
 	*(w4u *)angle_rad = (w4){r[0]->angle, r[1]->angle, r[2]->angle, r[3]->angle};
 }
 
-void eng_rotor_get_states4(const eng_world *w, const int rotor[4], double centre_m[3][4],
+void eng_rotor_get_states4(const eng_world *w, const eng_rotor4 *s, double centre_m[3][4],
                            double centre_vel_m_s[3][4], double axis[3][4], double spin_rad_s[4],
                            double angle_rad[4])
 {
+	const int *rotor = s->rotor;
 	for (int i = 0; i < 4; i++)
 		CORE_ASSERT(rotor[i] >= 0 && rotor[i] < w->nrot);
 	if (w->rotor_world) {
-		rotor_states4_lanes(w, rotor, centre_m, centre_vel_m_s, axis, spin_rad_s,
-		                    angle_rad);
+		rotor_states4_lanes(w, s, centre_m, centre_vel_m_s, axis, spin_rad_s, angle_rad);
 		return;
 	}
 	for (int i = 0; i < 4; i++) {

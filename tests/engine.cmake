@@ -12,6 +12,7 @@ steerlab_add_test_program(test_engine
 		joint_force_at_named_point
 		ode_joint_stiffness_from_erp_cfm
 		rotor_spins_up_with_torque
+		rotor4_sets_match_one_by_one
 		zero_length_link_named
 		singular_constraint_named
 		divergence_named_and_state_kept

@@ -1261,6 +1261,71 @@ static int spring_couple_statics(void)
 	return 0;
 }
 
+/* eng_rotor4_init tells four distinct rotors on distinct carriers (the
+ * lanes' path) from a set that names one twice (the loop's), and either
+ * path of eng_rotor_add_forces4 and eng_rotor_get_states4 gives the bits of
+ * the calls one rotor at a time (the loads as columns [component][i]). */
+static int same_bits(double a, double b)
+{
+	return memcmp(&a, &b, sizeof a) == 0;
+}
+
+static int rotor4_sets_match_one_by_one(void)
+{
+	static const int sets[2][4] = {{0, 1, 2, 3}, {2, 0, 2, 1}};
+	for (int si = 0; si < 2; si++) {
+		eng_world *w[2];
+		int hub[2], leaf[2][4];
+		for (int g = 0; g < 2; g++)
+			ENSURE((w[g] = star_world(0, -1, 1, &hub[g], leaf[g])));
+		eng_rotor4 r4;
+		eng_rotor4_init(w[1], sets[si], &r4);
+		ENSURE(r4.distinct == (si == 0));
+		for (int i = 0; i < 4; i++)
+			ENSURE(r4.rotor[i] == sets[si][i] && r4.carrier[i] == leaf[1][sets[si][i]]);
+		core_err e;
+		for (int n = 0; n < 200; n++) {
+			double f[3][4], at[3][4], m[3][4], drive[4];
+			for (int i = 0; i < 4; i++) {
+				double t = n * 1e-3, c[3];
+				eng_rotor_centre(w[0], sets[si][i], c);
+				f[0][i] = -400.0 * cos(t + i);
+				f[1][i] = 900.0 * sin(2.0 * t) + 10.0 * i;
+				f[2][i] = 2000.0 + 100.0 * i;
+				m[0][i] = 0.0;
+				m[1][i] = 0.0;
+				m[2][i] = 30.0 * sin(t + i);
+				for (int k = 0; k < 3; k++)
+					at[k][i] = c[k] - (k == 2 ? 0.3 : 0.0);
+				drive[i] = 50.0 * cos(t + i);
+			}
+			for (int i = 0; i < 4; i++) {
+				double fi[3] = {f[0][i], f[1][i], f[2][i]}, ai[3] = {at[0][i], at[1][i], at[2][i]},
+				       mi[3] = {m[0][i], m[1][i], m[2][i]};
+				eng_rotor_add_force_at(w[0], sets[si][i], fi, ai, mi);
+				eng_rotor_add_drive_torque(w[0], sets[si][i], drive[i]);
+			}
+			eng_rotor_add_forces4(w[1], &r4, (const double(*)[4])f, (const double(*)[4])at,
+			                      (const double(*)[4])m, drive);
+			for (int g = 0; g < 2; g++)
+				ENSURE(eng_world_step(w[g], &e) == 0);
+			double c4[3][4], v4[3][4], a4[3][4], sp4[4], an4[4];
+			eng_rotor_get_states4(w[1], &r4, c4, v4, a4, sp4, an4);
+			for (int i = 0; i < 4; i++) {
+				double c[3], v[3], a[3], sp, an;
+				eng_rotor_get_state(w[0], sets[si][i], c, v, a, &sp, &an);
+				for (int k = 0; k < 3; k++)
+					ENSURE(same_bits(c[k], c4[k][i]) && same_bits(v[k], v4[k][i]) &&
+					       same_bits(a[k], a4[k][i]));
+				ENSURE(same_bits(sp, sp4[i]) && same_bits(an, an4[i]));
+			}
+		}
+		for (int g = 0; g < 2; g++)
+			eng_world_destroy(w[g]);
+	}
+	return 0;
+}
+
 static const test_case cases[] = {
         {"free_fall_matches_analytic", free_fall_matches_analytic},
         {"pendulum_matches_analytic", pendulum_matches_analytic},
@@ -1270,6 +1335,7 @@ static const test_case cases[] = {
         {"joint_force_at_named_point", joint_force_at_named_point},
         {"ode_joint_stiffness_from_erp_cfm", ode_joint_stiffness_from_erp_cfm},
         {"rotor_spins_up_with_torque", rotor_spins_up_with_torque},
+        {"rotor4_sets_match_one_by_one", rotor4_sets_match_one_by_one},
         {"zero_length_link_named", zero_length_link_named},
         {"singular_constraint_named", singular_constraint_named},
         {"divergence_named_and_state_kept", divergence_named_and_state_kept},

@@ -74,6 +74,7 @@ struct veh_mb {
 	eng_world *w;
 	double dt_s;
 	int chassis, rack, upright[4], rotor[4];
+	eng_rotor4 rotor4; /* the four wheels' rotors, for the calls in fours */
 	int rack_joint;
 	int tie_joint[4];              /* side a: the tie rod's inner end (rack or chassis) */
 	int n_steered, steered_tie[4]; /* the steered corners' tie_joint, in corner order */
@@ -952,6 +953,7 @@ int veh_mb_create(const veh_mb_def *def, eng_kind kind, double dt_s, veh_mb **ou
 		veh_mb_destroy(mb);
 		return r;
 	}
+	eng_rotor4_init(mb->w, mb->rotor, &mb->rotor4);
 	/* body-fixed mounts and the design state, after the massless engine has
 	 * merged the wheels into the uprights */
 	eng_body_state cs;
@@ -1189,7 +1191,7 @@ void veh_mb_apply_wheel_loads(veh_mb *mb, const double f_world[3][4], const doub
 	for (int w = 0; w < 4; w++)
 		CORE_ASSERT(isfinite(f_world[0][w] + f_world[1][w] + f_world[2][w]) &&
 		            isfinite(drive_nm[w]));
-	eng_rotor_add_forces4(mb->w, mb->rotor, f_world, at_world, m_world, drive_nm);
+	eng_rotor_add_forces4(mb->w, &mb->rotor4, f_world, at_world, m_world, drive_nm);
 }
 
 int veh_mb_step(veh_mb *mb, core_err *e)
@@ -1420,11 +1422,12 @@ void veh_mb_read_back4(const veh_mb *mb, veh_mb_step_read *o, struct veh_tire_wh
 	eng_body_state s;
 	double y[8], xs[8], ang[8];
 	read_back_chassis(mb, o, &s, y, xs);
-	const double(*R)[3] = (const double(*)[3])s.rot;
-	eng_rotor_get_states4(mb->w, mb->rotor, wl->centre_m, wl->centre_vel_m_s, wl->spin_axis,
+	/* the calls read the chassis' copies in o: s stays in registers */
+	const double(*R)[3] = (const double(*)[3])o->rot;
+	eng_rotor_get_states4(mb->w, &mb->rotor4, wl->centre_m, wl->centre_vel_m_s, wl->spin_axis,
 	                      wl->spin_rad_s, x->spin_angle_rad);
 	/* the steer angles in lanes 4-7 */
-	wheels4_lanes(R, s.pos_m, mb->wc_z, wl, x, y + 4, xs + 4);
+	wheels4_lanes(R, o->pos_m, mb->wc_z, wl, x, y + 4, xs + 4);
 	veh_k_atan2_8(y, xs, ang);
 	read_back_angles(o, ang);
 	memcpy(x->steer_rad, ang + 4, sizeof x->steer_rad);
