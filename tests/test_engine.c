@@ -1300,13 +1300,14 @@ static int rotor4_sets_match_one_by_one(void)
 				drive[i] = 50.0 * cos(t + i);
 			}
 			for (int i = 0; i < 4; i++) {
-				double fi[3] = {f[0][i], f[1][i], f[2][i]}, ai[3] = {at[0][i], at[1][i], at[2][i]},
+				double fi[3] = {f[0][i], f[1][i], f[2][i]},
+				       ai[3] = {at[0][i], at[1][i], at[2][i]},
 				       mi[3] = {m[0][i], m[1][i], m[2][i]};
 				eng_rotor_add_force_at(w[0], sets[si][i], fi, ai, mi);
 				eng_rotor_add_drive_torque(w[0], sets[si][i], drive[i]);
 			}
-			eng_rotor_add_forces4(w[1], &r4, (const double(*)[4])f, (const double(*)[4])at,
-			                      (const double(*)[4])m, drive);
+			eng_rotor_add_forces4(w[1], &r4, (const double(*)[4])f,
+			                      (const double(*)[4])at, (const double(*)[4])m, drive);
 			for (int g = 0; g < 2; g++)
 				ENSURE(eng_world_step(w[g], &e) == 0);
 			double c4[3][4], v4[3][4], a4[3][4], sp4[4], an4[4];
@@ -1315,7 +1316,8 @@ static int rotor4_sets_match_one_by_one(void)
 				double c[3], v[3], a[3], sp, an;
 				eng_rotor_get_state(w[0], sets[si][i], c, v, a, &sp, &an);
 				for (int k = 0; k < 3; k++)
-					ENSURE(same_bits(c[k], c4[k][i]) && same_bits(v[k], v4[k][i]) &&
+					ENSURE(same_bits(c[k], c4[k][i]) &&
+					       same_bits(v[k], v4[k][i]) &&
 					       same_bits(a[k], a4[k][i]));
 				ENSURE(same_bits(sp, sp4[i]) && same_bits(an, an4[i]));
 			}

@@ -1523,8 +1523,7 @@ static int batch_equals_single_tyre(void)
 			veh_tire_pack4 pk;
 			veh_tire_pack4_init(&pk, lane_def);
 			for (int step = 0; step < 3; step++) {
-				veh_tire_output o1[4];
-			veh_tire_output4 o4;
+				veh_tire_output o1[4], o4[4];
 				int rc1 = 0, mask = -1;
 				for (int w = 0; w < 4; w++)
 					if (veh_tire_forces(lane_def[w], &st1[w], &in[w], &o1[w]))

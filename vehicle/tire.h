@@ -191,6 +191,7 @@ typedef struct veh_tire_pack4 {
 	double c[VEH_TIRE_PACK_DOUBLES][4]; /* coefficient columns, one per tyre */
 	long long is_mf[4];                 /* -1: model VEH_TIRE_MF */
 	long long comb_mf[4];               /* -1: combined VEH_TIRE_COMBINED_MF */
+	long long slip_iso[4];              /* -1: PKY1 LKY < 0 (the slip angle as it is) */
 	int all_mf_ellipse; /* all four MF with the ellipse, every effect on (tire_batch.c) */
 } veh_tire_pack4;
 

@@ -44,9 +44,17 @@
 	X(residual_scale) X(saturation) X(trail_scale) X(unloaded_radius_m) X(vertical_damping_n_s_m) X(vertical_stiffness_n_m)
 /* clang-format on */
 
+/* products of the coefficients alone (tire_model.h's TK_PACKED), formed once
+ * per tyre by veh_tire_pack4_init */
+/* clang-format off */
+#define TIRE_PACK_PRODUCTS(X) \
+	X(x_fz0) X(x_cx) X(x_cy) X(x_pky2_fz0) X(x_pky1_fz0) X(x_pty_q2) X(x_pty_q2f) \
+	X(x_r0_fz0) X(x_qbz9_term)
+/* clang-format on */
+
 enum {
 #define X(f) TP_##f,
-	TIRE_PACK_MF(X) TIRE_PACK_DEF(X)
+	TIRE_PACK_MF(X) TIRE_PACK_DEF(X) TIRE_PACK_PRODUCTS(X)
 #undef X
 	        TP_COUNT
 };
@@ -63,6 +71,20 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #define X(f) p->c[TP_##f][w] = d->f;
 		TIRE_PACK_DEF(X)
 #undef X
+		/* tire_model.h's TK_FZ0 ... TK_SLIP_ISO, the same operations */
+		const veh_tire_mf *m = &d->mf;
+		const double fz0 = m->fnomin_n * m->lfzo, q = m->pty2 * fz0;
+		const double lmuy = m->lmuy != 0.0 ? m->lmuy : 1.0; /* mf_mz's */
+		p->c[TP_x_fz0][w] = fz0;
+		p->c[TP_x_cx][w] = m->pcx1 * m->lcx;
+		p->c[TP_x_cy][w] = m->pcy1 * m->lcy;
+		p->c[TP_x_pky2_fz0][w] = m->pky2 * fz0;
+		p->c[TP_x_pky1_fz0][w] = m->pky1 * fz0;
+		p->c[TP_x_pty_q2][w] = q * q;
+		p->c[TP_x_pty_q2f][w] = q * q + fz0 * fz0;
+		p->c[TP_x_r0_fz0][w] = d->unloaded_radius_m / fz0;
+		p->c[TP_x_qbz9_term][w] = m->qbz9 * m->lky / lmuy;
+		p->slip_iso[w] = -(long long)(m->pky1 * m->lky < 0.0);
 		p->is_mf[w] = -(long long)(d->model == VEH_TIRE_MF);
 		p->comb_mf[w] = -(long long)(d->combined == VEH_TIRE_COMBINED_MF);
 	}
@@ -82,13 +104,25 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 
 /* ---- the model for four lanes: portable, then the AVX2 clone ---- */
 
-#define TK_DEF_ARG const veh_tire_pack4 *def, __attribute__((unused)) const int tk_spec
-#define TK_DEF     def, tk_spec
-#define TK_SPEC    tk_spec
-#define PM(f)      TKF(tk_load)(def->c[TP_##f])
-#define PD(f)      TKF(tk_load)(def->c[TP_##f])
-#define TK_IS_MF   TKF(tk_loadm)(def->is_mf)
-#define TK_COMB_MF TKF(tk_loadm)(def->comb_mf)
+#define TK_DEF_ARG         const veh_tire_pack4 *def, __attribute__((unused)) const int tk_spec
+#define TK_DEF             def, tk_spec
+#define TK_SPEC            tk_spec
+#define PM(f)              TKF(tk_load)(def->c[TP_##f])
+#define PD(f)              TKF(tk_load)(def->c[TP_##f])
+#define TK_IS_MF           TKF(tk_loadm)(def->is_mf)
+#define TK_PACKED          1
+#define PX(f)              TKF(tk_load)(def->c[TP_x_##f])
+#define TK_FZ0             PX(fz0)
+#define TK_CX              PX(cx)
+#define TK_CY              PX(cy)
+#define TK_PKY2_FZ0        PX(pky2_fz0)
+#define TK_PKY1_FZ0        PX(pky1_fz0)
+#define TK_PTY_Q2          PX(pty_q2)
+#define TK_PTY_Q2F         PX(pty_q2f)
+#define TK_R0_FZ0          PX(r0_fz0)
+#define TK_QBZ9_TERM(lmuy) PX(qbz9_term)
+#define TK_SLIP_ISO        TKF(tk_loadm)(def->slip_iso)
+#define TK_COMB_MF         TKF(tk_loadm)(def->comb_mf)
 
 /* one pass of four tyres: gather the inputs into lanes, step, scatter */
 #define TK_IN4(f)                                                                                  \

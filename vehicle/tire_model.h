@@ -43,6 +43,23 @@
  * away: the same operations on the lanes, fewer around them. Calls pass the
  * def as TK_DEF.
  */
+/* Products of the coefficients alone, formed where the model needs them
+ * unless the includer defines TK_PACKED and them (tire_batch.c: once, in
+ * the pack): the same operations on the same operands, so the same values. */
+#ifndef TK_PACKED
+#define TK_FZ0             (PM(fnomin_n) * PM(lfzo)) /* Fz0' (eq. 4.E1) */
+#define TK_CX              (PM(pcx1) * PM(lcx))      /* Cx (eq. 4.E11) */
+#define TK_CY              (PM(pcy1) * PM(lcy))      /* Cy (eq. 4.E21) */
+#define TK_PKY2_FZ0        (PM(pky2) * TK_FZ0)
+#define TK_PKY1_FZ0        (PM(pky1) * TK_FZ0)
+#define TK_PTY_Q           (PM(pty2) * TK_FZ0) /* q of the relaxation length */
+#define TK_PTY_Q2          (TK_PTY_Q * TK_PTY_Q)
+#define TK_PTY_Q2F         (TK_PTY_Q * TK_PTY_Q + TK_FZ0 * TK_FZ0)
+#define TK_R0_FZ0          (TK_SPLAT(PD(unloaded_radius_m)) / TK_FZ0)
+#define TK_QBZ9_TERM(lmuy) (PM(qbz9) * PM(lky) / (lmuy))
+#define TK_SLIP_ISO        TK_LT(PM(pky1) * PM(lky), 0.0) /* mf_slip: alpha itself */
+#endif
+
 #if TK_LANES == 1
 #define TK_MTRUE  (-1LL)
 #define TK_MFALSE (0LL)
@@ -108,7 +125,7 @@ static TK_INLINE T TKF(tk_cos_atan)(T x)
  * linear region gives Fy = -|K| alpha. */
 static TK_INLINE T TKF(mf_slip)(TK_DEF_ARG, T alpha)
 {
-	return TK_SEL(TK_LT(PM(pky1) * PM(lky), 0.0), alpha, -alpha);
+	return TK_SEL(TK_SLIP_ISO, alpha, -alpha);
 }
 
 /* MF characteristic values at load fz (eqs. 4.E1-4.E30). */
@@ -118,7 +135,7 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	c->g = g;
 	c->mu = mu;
 	c->s = TK_SPLAT(PD(saturation));
-	T fz0 = PM(fnomin_n) * PM(lfzo); /* Fz0' (eq. 4.E1) */
+	T fz0 = TK_FZ0; /* Fz0' (eq. 4.E1) */
 	/* Load used in the coefficients is clamped to the file's range. */
 	T fzc = TK_SEL(TK_LT(fz, PM(fzmin_n)), TK_SPLAT(PM(fzmin_n)),
 	               TK_SEL(TK_GT(fz, PM(fzmax_n)), TK_SPLAT(PM(fzmax_n)), fz));
@@ -128,7 +145,7 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	T zero = TK_SPLAT(0.0);
 
 	/* Longitudinal, pure slip (eqs. 4.E9-4.E18), camber on mu only. */
-	c->cx = TK_SPLAT(PM(pcx1) * PM(lcx));
+	c->cx = TK_SPLAT(TK_CX);
 	T mux = (PM(pdx1) + PM(pdx2) * dfz) * (1.0 - PM(pdx3) * g2) * PM(lmux) * mu;
 	mux = TK_SEL(TK_LT(mux, 0.0), zero, mux);
 	c->dx = mux * fz;
@@ -141,19 +158,19 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	c->bx = TK_SEL(TK_NE(cdx, 0.0), c->kx / cdx, zero);
 
 	/* Lateral, pure slip (eqs. 4.E19-4.E30). */
-	c->cy = TK_SPLAT(PM(pcy1) * PM(lcy));
+	c->cy = TK_SPLAT(TK_CY);
 	T muy = (PM(pdy1) + PM(pdy2) * dfz) * (1.0 - PM(pdy3) * g2) * PM(lmuy) * mu;
 	muy = TK_SEL(TK_LT(muy, 0.0), zero, muy);
 	c->dy = muy * fz;
 	c->ey = (PM(pey1) + PM(pey2) * dfz) * PM(ley); /* (1 - (PEY3 + PEY4 g) sgn) per slip */
 	T pky4 = TK_SEL(TK_NE(TK_SPLAT(PM(pky4)), 0.0), TK_SPLAT(PM(pky4)), TK_SPLAT(2.0));
 	/* sin(2 atan x) = 2x / (1 + x^2): one division instead of two calls */
-	T xk = fzc / (PM(pky2) * fz0);
+	T xk = fzc / TK_PKY2_FZ0; /* / (PKY2 Fz0') */
 	M two = TK_KNOWN(TK_EQ(pky4, 2.0));
 	T sk = 2.0 * xk / (1.0 + xk * xk);
 	if (!TK_ALL(two))
 		sk = TK_SEL(two, sk, TKF(tk_sin)(pky4 * TKF(tk_atan)(xk)));
-	T ky = PM(pky1) * fz0 * sk * (1.0 - PM(pky3) * TK_ABS(g)) * PM(lky);
+	T ky = TK_PKY1_FZ0 * sk * (1.0 - PM(pky3) * TK_ABS(g)) * PM(lky); /* PKY1 Fz0' sk ... */
 	/* Stiffness scales with the actual load above the clamp (keeps Fz -> 0 smooth). */
 	M below = TK_NE(fzc, 0.0) & TK_LT(fz, fzc);
 	if (TK_ANY(below))
@@ -173,8 +190,8 @@ static TK_INLINE void TKF(mf_curves)(TK_DEF_ARG, T fz, T g, T mu, TKF(tire_curve
 	 * sin(2 atan x) = 2x / (1 + x^2) with x = Fz / q, q = PTY2 Fz0: the ratio
 	 * to x0 = 1 / PTY2 is Fz (q^2 + Fz0^2) / (Fz0 (q^2 + Fz^2)) */
 	M has_pty = TK_KNOWN(TK_GT(TK_SPLAT(PM(pty1)), 0.0) & TK_GT(TK_SPLAT(PM(pty2)), 0.0));
-	T q = PM(pty2) * fz0;
-	T ss = fzc * (q * q + fz0 * fz0) / (fz0 * (q * q + fzc * fzc));
+	/* q = PTY2 Fz0': fzc (q q + fz0 fz0) / (fz0 (q q + fzc fzc)) */
+	T ss = fzc * TK_PTY_Q2F / (fz0 * (TK_PTY_Q2 + fzc * fzc));
 	ss = TK_SEL(TK_LT(ss, 1e-3), TK_SPLAT(1e-3), ss);
 	c->sigma_scale = TK_SEL(has_pty, ss, TK_SPLAT(1.0));
 	c->kx_abs = TK_ABS(c->kx);
@@ -232,7 +249,6 @@ static TK_INLINE T TKF(mf_fx)(TK_DEF_ARG, const TKF(tire_curves) * c, T kappa)
 static TK_INLINE T TKF(mf_mz)(TK_DEF_ARG, const TKF(tire_curves) * c, T alpha, T fy, T *trail,
                               T *mzr_out)
 {
-	T fz0 = PM(fnomin_n) * PM(lfzo);
 	T r0 = TK_SPLAT(PD(unloaded_radius_m));
 	T dfz = c->dfz, g = c->g, s = c->s;
 	T ap = TKF(mf_slip)(TK_DEF, alpha);
@@ -253,7 +269,7 @@ static TK_INLINE T TKF(mf_mz)(TK_DEF_ARG, const TKF(tire_curves) * c, T alpha, T
 		       (1.0 + PM(qbz4) * g + PM(qbz5) * TK_ABS(g)) * PM(lky) / lmuy;
 		T ct = TK_SPLAT(PM(qcz1));
 		T dt = c->fz * (PM(qdz1) + PM(qdz2) * dfz) *
-		       (1.0 + PM(qdz3) * g + PM(qdz4) * g * g) * (r0 / fz0) * PM(ltr) *
+		       (1.0 + PM(qdz3) * g + PM(qdz4) * g * g) * TK_R0_FZ0 * PM(ltr) *
 		       PD(trail_scale);
 		T et = PM(qez1) + PM(qez2) * dfz + PM(qez3) * dfz * dfz;
 		T qe = PM(qez4) + PM(qez5) * g;
@@ -275,7 +291,7 @@ static TK_INLINE T TKF(mf_mz)(TK_DEF_ARG, const TKF(tire_curves) * c, T alpha, T
 		M kz = TK_NE(c->ky, 0.0);
 		T shf = c->shy + TK_SEL(kz, c->svy / c->ky, zero);
 		T ar = ap + shf;
-		T br = PM(qbz9) * PM(lky) / lmuy + PM(qbz10) * c->by * c->cy;
+		T br = TK_QBZ9_TERM(lmuy) + PM(qbz10) * c->by * c->cy; /* QBZ9 LKY / lmuy + ... */
 		T dr = c->fz *
 		       ((PM(qdz6) + PM(qdz7) * dfz) * PM(lres) + (PM(qdz8) + PM(qdz9) * dfz) * g) *
 		       r0 * PM(lmuy) * c->mu * PD(residual_scale);
@@ -336,7 +352,7 @@ static TK_INLINE void TKF(mf_combined)(TK_DEF_ARG, const TKF(tire_curves) * c, T
 /* The s * Fx term of combined Mz (eq. 4.E76): s in m, scaled by trail_scale. */
 static TK_INLINE T TKF(mf_fx_arm)(TK_DEF_ARG, const TKF(tire_curves) * c, T fy)
 {
-	T fz0 = PM(fnomin_n) * PM(lfzo);
+	T fz0 = TK_FZ0;
 	/* eq. 4.E76: s = (SSZ1 + SSZ2 Fy/Fz0 + (SSZ3 + SSZ4 dfz) gamma) R0 LS */
 	T arm = (PM(ssz1) + PM(ssz2) * (fy / fz0) + (PM(ssz3) + PM(ssz4) * c->dfz) * c->g) *
 	        PD(unloaded_radius_m) * PM(ls) * PD(trail_scale);
@@ -688,6 +704,19 @@ static TK_INLINE M TKF(tire_road_step)(TK_DEF_ARG, T *lat, T *lon, const TKF(tir
 	return bad;
 }
 
+#ifndef TK_PACKED
+#undef TK_FZ0
+#undef TK_CX
+#undef TK_CY
+#undef TK_PKY2_FZ0
+#undef TK_PKY1_FZ0
+#undef TK_PTY_Q
+#undef TK_PTY_Q2
+#undef TK_PTY_Q2F
+#undef TK_R0_FZ0
+#undef TK_QBZ9_TERM
+#undef TK_SLIP_ISO
+#endif
 #undef TK_MTRUE
 #undef TK_MFALSE
 #undef TK_KNOWN
