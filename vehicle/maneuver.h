@@ -152,6 +152,11 @@ veh_driver_def veh_driver_default_def(void);
 typedef struct veh_driver {
 	veh_driver_def def;
 	double integ;
+	/* formed once by veh_driver_init from def: the feed-forward's torque
+	 * (drive_torque_nm, or 1 when not > 0) and each wheel's share of the
+	 * drive and of the brake */
+	double ff_torque_nm;
+	double drive_share[4], brake_share[4];
 } veh_driver;
 
 typedef struct veh_driver_out {

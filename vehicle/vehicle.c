@@ -76,6 +76,9 @@ struct veh {
 	double rack_vel_prev, rack_accel;
 	double prev_angle_cmd;
 	int angle_cmd_valid;
+	/* formed once from def at create: the rolling resistance's mu m g, the
+	 * drag's rho A / 2, the tyres' unloaded radii */
+	double roll_n, drag_n_s2_m2, tire_r0_m[4];
 	int failed;
 	long long steps;
 };
@@ -308,6 +311,10 @@ int veh_create(const veh_def *def, const veh_create_def *cd, veh **out, core_err
 		v->to.fz_n[w] = axle_static_fz(&v->def, w < 2);
 	}
 	veh_tire_pack4_init(&v->tire_pack, v->tire);
+	v->roll_n = v->def.rolling_coefficient * v->def.mass_kg * CORE_G0;
+	v->drag_n_s2_m2 = 0.5 * v->def.air_density_kg_m3 * v->def.drag_area_m2;
+	for (int w = 0; w < 4; w++)
+		v->tire_r0_m[w] = v->tire[w]->unloaded_radius_m;
 	v->wl.dt_s = v->def.dt_s;
 	veh_mb_info mi;
 	veh_mb_get_info(v->mb, &mi);
@@ -346,10 +353,9 @@ const veh_def *veh_get_def(const veh *v)
 
 double veh_resist_force_n(const veh *v)
 {
-	const veh_def *d = &v->def;
 	double s = v->st.speed_mps;
-	return d->rolling_coefficient * d->mass_kg * CORE_G0 * smooth_sign(s, 0.5) +
-	       0.5 * d->air_density_kg_m3 * d->drag_area_m2 * s * fabs(s);
+	/* mu m g sgn(s) + rho A / 2 s |s| (roll_n, drag_n_s2_m2: veh_create) */
+	return v->roll_n * smooth_sign(s, 0.5) + v->drag_n_s2_m2 * s * fabs(s);
 }
 
 /* ---- the step ---- */
@@ -383,7 +389,7 @@ static void read_state(veh *v)
 	memcpy(s->susp_travel_m, v->wx.susp_travel_m, sizeof s->susp_travel_m);
 	/* fx fy fz mz: one block in both (veh_tire_output4, veh_state) */
 	_Static_assert(offsetof(veh_state, tire_mz_nm) - offsetof(veh_state, tire_fx_n) ==
-	                       offsetof(veh_tire_output4, mz_nm) &&
+	                               offsetof(veh_tire_output4, mz_nm) &&
 	                       offsetof(veh_state, tire_fy_n) - offsetof(veh_state, tire_fx_n) ==
 	                               offsetof(veh_tire_output4, fy_n) &&
 	                       offsetof(veh_state, tire_fz_n) - offsetof(veh_state, tire_fx_n) ==
@@ -513,13 +519,13 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	 * in one pass (veh_tire_forces4_road: each wheel's veh_road_query,
 	 * veh_tire_contact_compute, veh_tire_forces and veh_tire_output_world,
 	 * bit for bit) */
-	double drag = 0.5 * d->air_density_kg_m3 * d->drag_area_m2 * v->st.speed_mps *
-	              fabs(v->st.speed_mps);
+	double drag =
+	        v->drag_n_s2_m2 * v->st.speed_mps * fabs(v->st.speed_mps); /* rho A / 2 v|v| */
 	veh_tire_world4 wo;
 	int bad_tyres = 0;
 	/* v->wl: the wheels' state read after the last step */
-	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &v->wl, &v->ts, &v->to, &wo, &bad_tyres) !=
-	    CORE_OK)
+	if (veh_tire_forces4_road(&v->tire_pack, &d->road, &v->wl, &v->ts, &v->to, &wo,
+	                          &bad_tyres) != CORE_OK)
 		return fail(v, e, CORE_ENUM, "tyre %s: non-finite input (wheel state)",
 		            wheel_name[__builtin_ctz((unsigned)bad_tyres)]);
 	const double drag_share = 0.25 * drag;
@@ -530,7 +536,7 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 			wo.f_n[k][w] -= drag_share * v->wx.heading[k][w];
 	for (int w = 0; w < 4; w++) {
 		/* drive / brake plus rolling resistance at the wheel */
-		double rr = d->rolling_coefficient * v->to.fz_n[w] * v->tire[w]->unloaded_radius_m *
+		double rr = d->rolling_coefficient * v->to.fz_n[w] * v->tire_r0_m[w] *
 		            smooth_sign(v->wl.spin_rad_s[w], 1.0);
 		drive_nm[w] = in->wheel_torque_nm[w] - rr;
 	}
