@@ -104,6 +104,10 @@ typedef struct veh_maneuver {
 	double integ;             /* path controller integrator */
 	double path_curv_f;       /* filtered measured curvature */
 	double robot_y, robot_yd; /* steering-robot servo state */
+	/* formed once by veh_maneuver_init from def: the weave's and slalom's
+	 * end (a whole number of cycles), the servo's w^2 and 2 w */
+	double periodic_end_s;
+	double robot_w2, robot_2w;
 } veh_maneuver;
 
 /* What the maneuver sees of the vehicle. */
@@ -148,6 +152,11 @@ veh_driver_def veh_driver_default_def(void);
 typedef struct veh_driver {
 	veh_driver_def def;
 	double integ;
+	/* formed once by veh_driver_init from def: the feed-forward's torque
+	 * (drive_torque_nm, or 1 when not > 0) and each wheel's share of the
+	 * drive and of the brake */
+	double ff_torque_nm;
+	double drive_share[4], brake_share[4];
 } veh_driver;
 
 typedef struct veh_driver_out {

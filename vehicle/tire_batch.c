@@ -44,9 +44,17 @@
 	X(residual_scale) X(saturation) X(trail_scale) X(unloaded_radius_m) X(vertical_damping_n_s_m) X(vertical_stiffness_n_m)
 /* clang-format on */
 
+/* products of the coefficients alone (tire_model.h's TK_PACKED), formed once
+ * per tyre by veh_tire_pack4_init */
+/* clang-format off */
+#define TIRE_PACK_PRODUCTS(X) \
+	X(x_fz0) X(x_cx) X(x_cy) X(x_pky2_fz0) X(x_pky1_fz0) X(x_pty_q2) X(x_pty_q2f) \
+	X(x_r0_fz0) X(x_qbz9_term)
+/* clang-format on */
+
 enum {
 #define X(f) TP_##f,
-	TIRE_PACK_MF(X) TIRE_PACK_DEF(X)
+	TIRE_PACK_MF(X) TIRE_PACK_DEF(X) TIRE_PACK_PRODUCTS(X)
 #undef X
 	        TP_COUNT
 };
@@ -63,6 +71,20 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #define X(f) p->c[TP_##f][w] = d->f;
 		TIRE_PACK_DEF(X)
 #undef X
+		/* tire_model.h's TK_FZ0 ... TK_SLIP_ISO, the same operations */
+		const veh_tire_mf *m = &d->mf;
+		const double fz0 = m->fnomin_n * m->lfzo, q = m->pty2 * fz0;
+		const double lmuy = m->lmuy != 0.0 ? m->lmuy : 1.0; /* mf_mz's */
+		p->c[TP_x_fz0][w] = fz0;
+		p->c[TP_x_cx][w] = m->pcx1 * m->lcx;
+		p->c[TP_x_cy][w] = m->pcy1 * m->lcy;
+		p->c[TP_x_pky2_fz0][w] = m->pky2 * fz0;
+		p->c[TP_x_pky1_fz0][w] = m->pky1 * fz0;
+		p->c[TP_x_pty_q2][w] = q * q;
+		p->c[TP_x_pty_q2f][w] = q * q + fz0 * fz0;
+		p->c[TP_x_r0_fz0][w] = d->unloaded_radius_m / fz0;
+		p->c[TP_x_qbz9_term][w] = m->qbz9 * m->lky / lmuy;
+		p->slip_iso[w] = -(long long)(m->pky1 * m->lky < 0.0);
 		p->is_mf[w] = -(long long)(d->model == VEH_TIRE_MF);
 		p->comb_mf[w] = -(long long)(d->combined == VEH_TIRE_COMBINED_MF);
 	}
@@ -82,13 +104,25 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 
 /* ---- the model for four lanes: portable, then the AVX2 clone ---- */
 
-#define TK_DEF_ARG const veh_tire_pack4 *def, __attribute__((unused)) const int tk_spec
-#define TK_DEF     def, tk_spec
-#define TK_SPEC    tk_spec
-#define PM(f)      TKF(tk_load)(def->c[TP_##f])
-#define PD(f)      TKF(tk_load)(def->c[TP_##f])
-#define TK_IS_MF   TKF(tk_loadm)(def->is_mf)
-#define TK_COMB_MF TKF(tk_loadm)(def->comb_mf)
+#define TK_DEF_ARG         const veh_tire_pack4 *def, __attribute__((unused)) const int tk_spec
+#define TK_DEF             def, tk_spec
+#define TK_SPEC            tk_spec
+#define PM(f)              TKF(tk_load)(def->c[TP_##f])
+#define PD(f)              TKF(tk_load)(def->c[TP_##f])
+#define TK_IS_MF           TKF(tk_loadm)(def->is_mf)
+#define TK_PACKED          1
+#define PX(f)              TKF(tk_load)(def->c[TP_x_##f])
+#define TK_FZ0             PX(fz0)
+#define TK_CX              PX(cx)
+#define TK_CY              PX(cy)
+#define TK_PKY2_FZ0        PX(pky2_fz0)
+#define TK_PKY1_FZ0        PX(pky1_fz0)
+#define TK_PTY_Q2          PX(pty_q2)
+#define TK_PTY_Q2F         PX(pty_q2f)
+#define TK_R0_FZ0          PX(r0_fz0)
+#define TK_QBZ9_TERM(lmuy) PX(qbz9_term)
+#define TK_SLIP_ISO        TKF(tk_loadm)(def->slip_iso)
+#define TK_COMB_MF         TKF(tk_loadm)(def->comb_mf)
 
 /* one pass of four tyres: gather the inputs into lanes, step, scatter */
 #define TK_IN4(f)                                                                                  \
@@ -125,14 +159,14 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 #define TIRE_BATCH_SCATTER TKF(tire_scatter)(st, out, lat, lon, &to);
 
 /* four wheels on the road: the road under each (flat: no query), the lanes'
- * step, the states, outputs and world forces back */
+ * step, the states, outputs and world forces stored as columns (a store a
+ * field: the lanes as they are) */
+#define TK_PUT(dst, v) memcpy((dst), &(v), sizeof(T))
 #define TIRE_ROAD_BODY                                                                             \
 	{                                                                                          \
 		TKF(tire_out) to;                                                                  \
-		T lat = {st[0].lat_deflection_m, st[1].lat_deflection_m, st[2].lat_deflection_m,   \
-		         st[3].lat_deflection_m};                                                  \
-		T lon = {st[0].long_deflection_m, st[1].long_deflection_m,                         \
-		         st[2].long_deflection_m, st[3].long_deflection_m};                        \
+		T lat = TKF(tk_load)(st->lat_deflection_m);                                        \
+		T lon = TKF(tk_load)(st->long_deflection_m);                                       \
 		T f[3], m[3], pt[3];                                                               \
 		M bad;                                                                             \
 		if (veh_road_is_flat(road) && def->all_mf_ellipse) {                               \
@@ -151,13 +185,24 @@ void veh_tire_pack4_init(veh_tire_pack4 *p, const veh_tire_def *const defs[4])
 			TKF(tire_wheel_road)(road, wl, &tw);                                       \
 			bad = TKF(tire_road_step)(def, 0, &lat, &lon, &tw, &to, f, m, pt);         \
 		}                                                                                  \
-		TIRE_BATCH_SCATTER                                                                 \
-		for (int w = 0; w < 4; w++)                                                        \
-			for (int i = 0; i < 3; i++) {                                              \
-				wo->f_n[w][i] = f[i][w];                                           \
-				wo->m_nm[w][i] = m[i][w];                                          \
-				wo->point_m[w][i] = pt[i][w];                                      \
-			}                                                                          \
+		TK_PUT(st->lat_deflection_m, lat);                                                 \
+		TK_PUT(st->long_deflection_m, lon);                                                \
+		TK_PUT(out->fx_n, to.fx);                                                          \
+		TK_PUT(out->fy_n, to.fy);                                                          \
+		TK_PUT(out->fz_n, to.fz);                                                          \
+		TK_PUT(out->mz_nm, to.mz);                                                         \
+		TK_PUT(out->slip_angle_rad, to.alpha);                                             \
+		TK_PUT(out->slip_ratio, to.kappa);                                                 \
+		TK_PUT(out->slip_angle_eff_rad, to.alpha_eff);                                     \
+		TK_PUT(out->slip_ratio_eff, to.kappa_eff);                                         \
+		TK_PUT(out->pneumatic_trail_m, to.trail);                                          \
+		TK_PUT(out->residual_torque_nm, to.mzr);                                           \
+		TK_PUT(out->effective_radius_m, to.re);                                            \
+		for (int i = 0; i < 3; i++) {                                                      \
+			TK_PUT(wo->f_n[i], f[i]);                                                  \
+			TK_PUT(wo->m_nm[i], m[i]);                                                 \
+			TK_PUT(wo->point_m[i], pt[i]);                                             \
+		}                                                                                  \
 		return TKF(tk_movemask)(bad);                                                      \
 	}
 
@@ -233,7 +278,7 @@ static int forces4_v(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
                      veh_tire_output *out) TIRE_BATCH_BODY
 
         static int road4_v(const veh_tire_pack4 *def, const veh_road *road,
-                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           const veh_tire_wheels4 *wl, veh_tire_state4 *st, veh_tire_output4 *out,
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
@@ -315,7 +360,7 @@ static int forces4_a(const veh_tire_pack4 *def, veh_tire_state *st, const veh_ti
                      veh_tire_output *out) TIRE_BATCH_BODY
 
         static int road4_a(const veh_tire_pack4 *def, const veh_road *road,
-                           const veh_tire_wheels4 *wl, veh_tire_state *st, veh_tire_output *out,
+                           const veh_tire_wheels4 *wl, veh_tire_state4 *st, veh_tire_output4 *out,
                            veh_tire_world4 *wo) TIRE_ROAD_BODY
 
 #include "tire_lanes_end.h"
@@ -347,7 +392,7 @@ int veh_tire_forces4_portable(const veh_tire_pack4 *p, veh_tire_state st[4],
 }
 
 int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const veh_tire_wheels4 *wl,
-                          veh_tire_state st[4], veh_tire_output out[4], veh_tire_world4 *wo,
+                          veh_tire_state4 *st, veh_tire_output4 *out, veh_tire_world4 *wo,
                           int *bad_mask)
 {
 #ifdef TIRE_HAVE_AVX2
@@ -358,8 +403,8 @@ int veh_tire_forces4_road(const veh_tire_pack4 *p, const veh_road *road, const v
 }
 
 int veh_tire_forces4_road_portable(const veh_tire_pack4 *p, const veh_road *road,
-                                   const veh_tire_wheels4 *wl, veh_tire_state st[4],
-                                   veh_tire_output out[4], veh_tire_world4 *wo, int *bad_mask)
+                                   const veh_tire_wheels4 *wl, veh_tire_state4 *st,
+                                   veh_tire_output4 *out, veh_tire_world4 *wo, int *bad_mask)
 {
 	return finish(road4_v(p, road, wl, st, out, wo), bad_mask);
 }
