@@ -160,14 +160,19 @@ STEER_LANES_INLINE void eps_output(const steer_system *s, const eps_state *st, c
  * state, and the finite check leaves out what eps_lazy_ok shows finite):
  * the angle drive's sw_angle, sw_rate, or the torque drive's driver torque, and with
  * rack-force feedback the rack force; angle and kingpin are s->fast's drive and feedback
- * (constants where the caller is specialised for them). *st and *r are written only once the new
- * state is known finite (CORE_ENUM otherwise); s only in its tables' search caches. */
+ * (constants where the caller is specialised for them); ld the lanes' Fc and Fs - Fc at
+ * rack_force_n, or NULL; tl the EPS tables in lanes (eps_control.h), or NULL. *st and *r are
+ * written only once the new state is known finite (CORE_ENUM otherwise), except with `acc`
+ * (only where `lazy`): then they are written whatever the state, the check is left to the
+ * caller (eps_fast_run), and *acc gets rim - rim added (NaN from a non-finite rim on). s is
+ * written only in its tables' search caches. */
 STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_rad,
                                 double sw_rate_rad_s, double driver_torque_nm, double rack_force_n,
                                 eps_result *r, const int angle, const int kingpin,
                                 const unsigned on, const int cardan, const int libm,
                                 const int bristles, const int rest, const int lazy,
-                                const steer_lugre4_load *ld)
+                                const steer_lugre4_load *ld, steer_eps_tables4 *tl, double *acc,
+                                const double *tau_f)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
@@ -240,9 +245,10 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	/* the EPS, eq. 14 */
 	steer_eps_ctl_state cs = {st->comp_prev, st->comp_rate};
 	const double teps =
-	        steer_eps_control(s, on, theta_s, rate_s, tas, tbar, fr[STEER_LANE_COMP], &cs);
+	        steer_eps_control(s, on, theta_s, rate_s, tas, tbar, fr[STEER_LANE_COMP], &cs, tl);
 
-	double t3 = t23 + teps + tau * f_rack - tf3; /* eq. 5, row 3 */
+	/* tau_f: tau f_rack formed by the caller, once for its sub-steps */
+	double t3 = t23 + teps + (tau_f ? *tau_f : tau * f_rack) - tf3; /* eq. 5, row 3 */
 	if (on & STEER_ON_RACK_DAMP)
 		t3 -= f->c_rack * w3;
 	const double a2 = (t12 - t23 - tf2) * f->inv_j1;
@@ -283,7 +289,10 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 	 * non-finite teps leaves t3, so w3 and th3, non-finite; lazy: de and dr are finite
 	 * with th3 (eps_lazy_ok), and in the angle drive so is th1 */
 	int finite;
-	if (lazy && angle)
+	if (lazy && acc) {
+		*acc += rim - rim;
+		finite = 1;
+	} else if (lazy && angle)
 		finite = steer_all_finite3(th2, th3, rim);
 	else if (lazy)
 		finite = steer_all_finite4(th1, th2, th3, rim);
@@ -322,10 +331,11 @@ int steer_eps_step(steer_system *s, const steer_input *in, steer_output *out)
 	eps_state st;
 	eps_result r;
 	eps_load(s, &st);
-	const int rc = eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
-	                        in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
-	                        s->fast.feedback == STEER_FEEDBACK_KINGPIN, s->fast.on,
-	                        s->cardan_amp != 0.0, s->fast.lanes.libm, 0, 0, 0, NULL);
+	const int rc =
+	        eps_core(s, &st, in->sw_angle_rad, in->sw_rate_rad_s, in->driver_torque_nm,
+	                 in->rack_force_n, &r, s->fast.mode == STEER_DRIVE_ANGLE,
+	                 s->fast.feedback == STEER_FEEDBACK_KINGPIN, s->fast.on,
+	                 s->cardan_amp != 0.0, s->fast.lanes.libm, 0, 0, 0, NULL, NULL, NULL, NULL);
 	if (rc != CORE_OK)
 		return rc;
 	eps_store(s, &st);
@@ -341,7 +351,8 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
                                      eps_result *r, int k, const int angle, const int kingpin,
                                      const unsigned on, const int cardan, const int libm,
                                      const int bristles, const int rest, const int lazy,
-                                     const steer_lugre4_load *held, double held_f)
+                                     const steer_lugre4_load *held, double held_f,
+                                     steer_eps_tables4 *tl)
 {
 	double angle_k = 0.0, f_rack = 0.0;
 	/* s's constants are read where they are used, as operands from memory: hoisted
@@ -367,10 +378,60 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 		}
 	}
 	int rc = eps_core(s, st, angle_k, in->sw_rate_rad_s, in->driver_torque_nm, f_rack, r, angle,
-	                  kingpin, on, cardan, libm, bristles, rest, lazy, ldp);
+	                  kingpin, on, cardan, libm, bristles, rest, lazy, ldp, tl, NULL, NULL);
 	if (CORE_NEVER(rc != CORE_OK) && (!isfinite(angle_k) || !isfinite(f_rack)))
 		rc = CORE_EINVAL;
 	return rc;
+}
+
+/* The rack off its end stops at the start of a sub-step: !(x > xm) && !(x < -xm) for its
+ * travel x, as eps_substep_k tests it (|x| > xm is x > xm or -x > xm, and NaN fails both) */
+STEER_LANES_INLINE int eps_off_stops(const steer_system *s, const steer_substeps_input *in,
+                                     const eps_state *st)
+{
+	return !(fabs(s->def.rack.gain_m_rad * st->th3) > in->stop_travel_m);
+}
+
+/* Where eps_lazy_ok holds (rack-force feedback, the lanes' terms held at in->rack_force_n + 0:
+ * held, held_f): the sub-steps from the first while the rack is off its stops, each as
+ * eps_substep_k forms it there, without the finite check after each. That check needs only the
+ * last: th2 and th3 (and th1 in the torque drive), once non-finite, stay so (th += w dt: inf
+ * or NaN plus anything is inf or NaN), and a non-finite rim leaves its rim - rim, NaN, in the
+ * sum acc. Returns the next sub-step to run (1: the first starts at a stop; n + 1: all ran,
+ * with *r the last's results), or 0 when the state or a rim went non-finite (the caller runs
+ * the sub-steps again from s with their checks, to find the one that failed). */
+STEER_LANES_INLINE int eps_fast_run(steer_system *s, const steer_substeps_input *in, eps_state *st,
+                                    eps_result *r, const int angle, const unsigned on,
+                                    const steer_lugre4_load *held, double held_f,
+                                    steer_eps_tables4 *tl)
+{
+	const int n = in->n;
+	const double tau_f = s->def.rack.gain_m_rad * held_f;
+	double acc = 0.0;
+	eps_result r_unread;
+	if (!eps_off_stops(s, in, st))
+		return 1;
+	STEER_OPAQUE(s);
+	eps_core(s, st, angle ? steer_substep_angle(in, 1) : 0.0, in->sw_rate_rad_s,
+	         in->driver_torque_nm, held_f, r, angle, 0, on, 0, 0, 1, 0, 1, held, tl, &acc,
+	         &tau_f);
+	int k;
+	for (k = 2; k < n && eps_off_stops(s, in, st); k++) {
+		STEER_OPAQUE(s);
+		eps_core(s, st, angle ? steer_substep_angle(in, k) : 0.0, in->sw_rate_rad_s,
+		         in->driver_torque_nm, held_f, &r_unread, angle, 0, on, 0, 0, 1, angle, 1,
+		         held, tl, &acc, &tau_f);
+	}
+	if (k == n && eps_off_stops(s, in, st)) {
+		STEER_OPAQUE(s);
+		eps_core(s, st, angle ? steer_substep_angle(in, k) : 0.0, in->sw_rate_rad_s,
+		         in->driver_torque_nm, held_f, r, angle, 0, on, 0, 0, 1, angle, 1, held, tl,
+		         &acc, &tau_f);
+		k++;
+	}
+	const int finite = angle ? steer_all_finite3(st->th2, st->th3, acc)
+	                         : steer_all_finite4(st->th1, st->th2, st->th3, acc);
+	return finite ? k : 0;
 }
 
 /* steer_substeps for the EPS (steering.c checked what is held), for a drive and a
@@ -401,17 +462,45 @@ STEER_LANES_INLINE int eps_substeps(steer_system *s, const steer_substeps_input 
 		steer_lugre4_at_load(&s->fast.lanes, held_f, &held_ld);
 		held = &held_ld;
 	}
-	int rc = eps_substep_k(s, in, &st, &r_first, 1, angle, kingpin, on, cardan, libm, bristles,
-	                       0, lazy, held, held_f);
-	int k;
-	for (k = 2; k < n && rc == CORE_OK; k++)
+	/* the EPS functions' tables in lanes where all three are on (the specialised forms) */
+	steer_eps_tables4 tl_v, *tl = NULL;
+	if (lazy && (on & STEER_EPS_ON_TABLES) == STEER_EPS_ON_TABLES) {
+		steer_eps_tables4_load(&s->fast, &tl_v);
+		tl = &tl_v;
+	}
+	/* lazy: first the sub-steps off the stops without a check after each (eps_fast_run),
+	 * the rest (or, where the state went non-finite, all again from s) as below */
+	int rc = CORE_OK, k = 1;
+	if (lazy) {
+		k = eps_fast_run(s, in, &st, &r, angle, on, held, held_f, tl);
+		if (CORE_ALWAYS(k == n + 1)) { /* all ran: the end below, on its own */
+			const double tau = s->def.rack.gain_m_rad;
+			st.de = EPS_WHEEL(tau, st.th3, &s->fast);
+			st.dr = EPS_WHEEL(tau, st.w3, &s->fast);
+			eps_store(s, &st);
+			s->steps += n;
+			*failed = 0;
+			eps_output(s, &st, &r, out);
+			return CORE_OK;
+		}
+		if (CORE_NEVER(k == 0)) {
+			eps_load(s, &st);
+			k = 1;
+		}
+	}
+	if (k == 1) {
+		rc = eps_substep_k(s, in, &st, &r_first, 1, angle, kingpin, on, cardan, libm,
+		                   bristles, 0, lazy, held, held_f, tl);
+		if (n == 1)
+			r = r_first;
+		k = 2;
+	}
+	for (; k < n && rc == CORE_OK; k++)
 		rc = eps_substep_k(s, in, &st, &r_unread, k, angle, kingpin, on, cardan, libm,
-		                   bristles, angle, lazy, held, held_f);
-	if (n == 1)
-		r = r_first;
-	else if (rc == CORE_OK)
+		                   bristles, angle, lazy, held, held_f, tl);
+	if (k == n && rc == CORE_OK)
 		rc = eps_substep_k(s, in, &st, &r, k++, angle, kingpin, on, cardan, libm, bristles,
-		                   angle, lazy, held, held_f);
+		                   angle, lazy, held, held_f, tl);
 	k--; /* the last sub-step run */
 	/* lazy: the road wheel of the last good sub-step, as eps_core forms it */
 	if (lazy && (rc == CORE_OK || k > 1)) {

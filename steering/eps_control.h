@@ -51,22 +51,65 @@
 #ifndef STEERLAB_EPS_CONTROL_H
 #define STEERLAB_EPS_CONTROL_H
 
-#include "steer_private.h"
+#include "steer_lanes.h"
 
 #include <math.h>
+
+/*
+ * The four table evaluations of Tpa, Tar and Tad in the lanes of one vector, for a run of
+ * sub-steps with all three terms on (eps.c): boost at C(s) T_TAS, return target at
+ * theta_s, fade at |T_TAS|, damping at dtheta_s (STEER_TAB_*). Each lane holds its table's
+ * copy, the interval [x0, x1) and y, slope there (steer_table_eval, steer_table2_eval: a
+ * segment's or a clamped end's); while every lane's x is inside its copy, the four values
+ * are y + slope (x - x0) lane by lane, each table's own first test and formula, so the same
+ * bits. Otherwise the tables are evaluated one by one (their searches move the copies) and
+ * the lanes take the copies again.
+ */
+enum { STEER_TAB_BOOST, STEER_TAB_RET, STEER_TAB_FADE, STEER_TAB_DAMP };
+
+typedef struct steer_eps_tables4 {
+	steer_v4 x0, x1, y, slope;
+} steer_eps_tables4;
+
+STEER_LANES_INLINE void steer_eps_tables4_load(const steer_fast *f, steer_eps_tables4 *v)
+{
+	v->x0 = (steer_v4){f->boost.row_x0, f->ret.row_x0, f->fade.seg_x0, f->damping.seg_x0};
+	v->x1 = (steer_v4){f->boost.row_x1, f->ret.row_x1, f->fade.seg_x1, f->damping.seg_x1};
+	v->y = (steer_v4){f->boost.row_y, f->ret.row_y, f->fade.seg_y, f->damping.seg_y};
+	v->slope = (steer_v4){f->boost.row_slope, f->ret.row_slope, f->fade.seg_slope,
+	                      f->damping.seg_slope};
+}
+
+STEER_LANES_INLINE steer_v4 steer_eps_tables4_eval(steer_system *s, steer_eps_tables4 *v,
+                                                   steer_v4 x)
+{
+	const steer_m4 in = (x >= v->x0) & (x < v->x1);
+	if (__builtin_expect(steer_m4_all(in), 1))
+		return v->y + v->slope * (x - v->x0);
+	const steer_def *d = &s->def;
+	steer_fast *f = &s->fast;
+	const steer_v4 r = {
+	        steer_table2_eval(&f->boost, &d->assist.boost_nm, x[STEER_TAB_BOOST]),
+	        steer_table2_eval(&f->ret, &d->active_return.target_rad_s, x[STEER_TAB_RET]),
+	        steer_table_eval(&f->fade, x[STEER_TAB_FADE]),
+	        steer_table_eval(&f->damping, x[STEER_TAB_DAMP])};
+	steer_eps_tables4_load(f, v);
+	return r;
+}
 
 /* Teps = Tpa + Tar + Tad + Tfc (seed 001 eq. 14), at the pinion, for the terms `on` (s->fast.on,
  * or a constant where the caller is specialised for it); tas_nm from
  * the layout's sensor (eqs. 12-13), tbar_nm = ktb (theta2 - theta3) for the compensator,
  * fcomp_nm the friction compensation's LuGre force at rate_s (the caller steps that model:
  * steer_lanes.h). *st holds the compensator's state before the step and gets it after
- * (committed by the caller). */
+ * (committed by the caller). tl: the tables in lanes (steer_eps_tables4), where assist,
+ * return and damping are all in `on` as constants, or NULL (each on its own). */
 typedef struct steer_eps_ctl_state {
 	double comp_tas_prev_nm, comp_rate_nm_s;
 } steer_eps_ctl_state;
 static inline __attribute__((always_inline)) double
 steer_eps_control(steer_system *s, const unsigned on, double theta_s, double rate_s, double tas_nm,
-                  double tbar_nm, double fcomp_nm, steer_eps_ctl_state *st)
+                  double tbar_nm, double fcomp_nm, steer_eps_ctl_state *st, steer_eps_tables4 *tl)
 {
 	const steer_def *d = &s->def;
 	steer_fast *f = &s->fast;
@@ -79,15 +122,25 @@ steer_eps_control(steer_system *s, const unsigned on, double theta_s, double rat
 		if (on & STEER_ON_COMP_LEAD)
 			tas_pa = tas_nm + s->comp_c * st->comp_rate_nm_s; /* C(s) T_TAS, see top */
 	}
-	if (on & STEER_ON_ASSIST)
-		t += steer_table2_eval(&f->boost, &d->assist.boost_nm, tas_pa); /* eq. 15 */
-	if (on & STEER_ON_RETURN) {
-		double target = steer_table2_eval(&f->ret, &d->active_return.target_rad_s, theta_s);
-		t += (target - rate_s) * d->active_return.gain_nm_s_rad *
-		     steer_table_eval(&f->fade, fabs(tas_nm)); /* eq. 16 */
+	if (tl) {
+		const steer_v4 y = steer_eps_tables4_eval(
+		        s, tl, (steer_v4){tas_pa, theta_s, fabs(tas_nm), rate_s});
+		t += y[STEER_TAB_BOOST]; /* eq. 15 */
+		t += (y[STEER_TAB_RET] - rate_s) * d->active_return.gain_nm_s_rad *
+		     y[STEER_TAB_FADE]; /* eq. 16 */
+		t += y[STEER_TAB_DAMP] * f->damping_scale;
+	} else {
+		if (on & STEER_ON_ASSIST)
+			t += steer_table2_eval(&f->boost, &d->assist.boost_nm, tas_pa); /* eq. 15 */
+		if (on & STEER_ON_RETURN) {
+			double target =
+			        steer_table2_eval(&f->ret, &d->active_return.target_rad_s, theta_s);
+			t += (target - rate_s) * d->active_return.gain_nm_s_rad *
+			     steer_table_eval(&f->fade, fabs(tas_nm)); /* eq. 16 */
+		}
+		if (on & STEER_ON_ADAMP)
+			t += steer_table_eval(&f->damping, rate_s) * f->damping_scale;
 	}
-	if (on & STEER_ON_ADAMP)
-		t += steer_table_eval(&f->damping, rate_s) * f->damping_scale;
 	if (on & STEER_ON_FCOMP)
 		t += d->friction_comp.gain * fcomp_nm; /* eq. 1 on the measured rate */
 	const double lim = d->motor.max_torque_nm;

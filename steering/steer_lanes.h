@@ -190,18 +190,19 @@ STEER_LANES_INLINE steer_v4 steer_lugre_fast4_ld(const steer_lugre4 *l, steer_v4
 	const steer_m4 on = all_on ? (steer_m4){-1, -1, -1, -1}
 	                           : (steer_m4)steer_v4_load((const double *)l->on);
 	/* e^t only when a lane in use takes it: beyond x2_fc a lane's g is Fc, and a lane not in
-	 * use is selected away at the end */
-	steer_v4 e = steer_v4_splat(0.0);
-	if (all_on ? !steer_m4_all(beyond) : steer_m4_any(~beyond & on)) /* the same test */
-		e = steer_exp_neg4(t);
-	if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
-		const steer_m4 far = ~beyond & ~(t >= -700.0);
-		for (int i = 0; i < 4; i++)
-			if (far[i])
-				e[i] = steer_exp_neg(t[i]);
+	 * use is selected away at the end (so g = Fc in every lane when none takes it) */
+	steer_v4 g = fc;
+	if (all_on ? !steer_m4_all(beyond) : steer_m4_any(~beyond & on)) { /* the same test */
+		steer_v4 e = steer_exp_neg4(t);
+		if (libm) { /* a lane may use g beyond t = -700, where steer_exp_neg calls exp() */
+			const steer_m4 far = ~beyond & ~(t >= -700.0);
+			for (int i = 0; i < 4; i++)
+				if (far[i])
+					e[i] = steer_exp_neg(t[i]);
+		}
+		g = steer_v4_sel(beyond, fc, fc + ld->dfs * e); /* seed 001 eq. 1 */
 	}
-	const steer_v4 g = steer_v4_sel(beyond, fc, fc + ld->dfs * e); /* seed 001 eq. 1 */
-	const steer_v4 zmax = g * steer_v4_load(l->s0_inv);            /* seed 001 eq. 2 */
+	const steer_v4 zmax = g * steer_v4_load(l->s0_inv); /* seed 001 eq. 2 */
 	steer_v4 zn = (z0 + v * dt_s) * g / (g + steer_v4_load(l->s0_dt) * steer_v4_abs(v));
 	zn = steer_v4_sel(zn > zmax, zmax, zn);
 	zn = steer_v4_sel(zn < -zmax, -zmax, zn);

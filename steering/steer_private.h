@@ -66,7 +66,7 @@ static inline double steer_torsion_bar_fast(const steer_def *def, int stop_on, d
 	double t = def->torsion_bar.stiffness_nm_rad * twist_rad;
 	if (stop_on) {
 		double over = fabs(twist_rad) - def->torsion_bar.stop_twist_rad;
-		if (over > 0.0)
+		if (__builtin_expect(over > 0.0, 0)) /* on the stop: the rare case */
 			t += (twist_rad > 0.0 ? over : -over) *
 			     def->torsion_bar.stop_stiffness_nm_rad;
 	}
@@ -119,6 +119,8 @@ enum {
  * at gain 0); steer_eps_substeps has these as constants too */
 #define STEER_EPS_ON_MANUAL                                                                        \
 	(STEER_EPS_ON_FULL & ~(STEER_ON_ASSIST | STEER_ON_RETURN | STEER_ON_ADAMP | STEER_ON_FCOMP))
+/* The EPS functions with tables (eps_control.h steer_eps_tables4) */
+#define STEER_EPS_ON_TABLES (STEER_ON_ASSIST | STEER_ON_RETURN | STEER_ON_ADAMP)
 void steer_fast_flags(steer_system *s);  /* forms fast.on from term_off (steering.c) */
 void steer_fast_derive(steer_system *s); /* the constants and fixed tables (steering.c) */
 
@@ -130,6 +132,38 @@ static inline void steer_table_seg_set(steer_table *t, int i)
 	t->seg_x1 = t->x[i + 1];
 	t->seg_y = t->y[i];
 	t->seg_slope = t->slope[i];
+}
+
+/*
+ * A clamped end held as the copy a table evaluation tests first (steer_table_eval,
+ * steer_table2_eval): the interval [x0, x1) with the value y and the slope +0, so the
+ * first test's y + 0 (x - x0) is y there, what the clamp gives: x - x0 >= 0 and finite
+ * inside, the product +0, and y + +0 is y unless y is -0 (+0 then), so a -0 end is not held:
+ *   - below the table, [-2^1023, x[0]) with y[0] (x - x0 < x[0] + 2^1023: finite when
+ *     x[0] <= 2^1022);
+ *   - above it, [x[n-1], 2^1023) with y[n-1] (x - x0 < 2^1023 - x[n-1]: finite when
+ *     x[n-1] >= -2^1022).
+ * x = x[0] itself is left to the search (the segment or the clamp it gives there), and so
+ * are x beyond +-2^1023 and NaN. The copy is then a segment's or an end's; the value is the
+ * search's either way. Returns 0 where an end cannot be held (the copy is left alone).
+ */
+#define STEER_TABLE_FAR 0x1p1023
+static inline int steer_clamp_ok(double x_end, double y, int upper)
+{
+	if (y == 0.0 && signbit(y))
+		return 0;
+	return upper ? x_end >= -0.5 * STEER_TABLE_FAR : x_end <= 0.5 * STEER_TABLE_FAR;
+}
+
+static inline void steer_table_clamp_set(steer_table *t, int upper)
+{
+	const double xe = upper ? t->x_last : t->x[0], y = upper ? t->y_last : t->y[0];
+	if (!steer_clamp_ok(xe, y, upper))
+		return;
+	t->seg_x0 = upper ? xe : -STEER_TABLE_FAR;
+	t->seg_x1 = upper ? STEER_TABLE_FAR : xe;
+	t->seg_y = y;
+	t->seg_slope = 0.0;
 }
 
 /* Table (steer_table) from breakpoints x and values scale * y; n == 1 is held as two equal
@@ -157,24 +191,33 @@ static inline void steer_table_set(steer_table *t, const double *x, const double
 	steer_table_seg_set(t, 0);
 }
 
-/* steer_table_eval outside segment seg and the upper clamp */
+/* steer_table_eval outside its copy: the clamps (which it then holds as the copy, where it
+ * can) and the search from segment seg */
 static __attribute__((noinline, unused)) double steer_table_eval_search(steer_table *t, double x)
 {
+	if (x >= t->x_last) {
+		if (x < STEER_TABLE_FAR)
+			steer_table_clamp_set(t, 1);
+		return t->y_last;
+	}
 	int i = t->seg;
 	if (x < t->x[i]) {
-		if (!(x > t->x[0]))
+		if (!(x > t->x[0])) {
+			if (x < t->x[0] && x >= -STEER_TABLE_FAR)
+				steer_table_clamp_set(t, 0);
 			return t->y[0];
+		}
 		do
 			i--;
 		while (x < t->x[i]);
 		steer_table_seg_set(t, i);
 	} else if (x >= t->x[i + 1]) {
-		if (x >= t->x[t->n - 1])
-			return t->y[t->n - 1];
 		do
 			i++;
 		while (x >= t->x[i + 1]);
 		steer_table_seg_set(t, i);
+	} else if (!(x >= t->seg_x0 && x < t->seg_x1)) {
+		steer_table_seg_set(t, i); /* the copy held an end */
 	}
 	return t->y[i] + t->slope[i] * (x - t->x[i]);
 }
@@ -182,16 +225,13 @@ static __attribute__((noinline, unused)) double steer_table_eval_search(steer_ta
 /* Linear interpolation, clamped at the ends (core_lut1_eval's values, to rounding: the
  * slope is formed once, so an interior value can differ from core/lut.c's
  * y[i] + (y[i+1] - y[i]) f in the last bit or two; the ends are exact). NaN gives NaN. The
- * search starts at the last segment: one or two comparisons while x stays in it. Segment
- * seg's copy (seg_x0 ...) and the upper clamp are tested first; either gives what the
- * search would, which leaves seg where it is there (x >= x[n - 1] is clamped whatever seg
- * is). */
+ * search starts at the last segment: one or two comparisons while x stays in it. The copy
+ * (seg_x0 ...: segment seg's, or an end's, steer_table_clamp_set) is tested first; it gives
+ * what the search would, which leaves seg where it is there. */
 static inline double steer_table_eval(steer_table *t, double x)
 {
 	if (__builtin_expect(x >= t->seg_x0 && x < t->seg_x1, 1))
 		return t->seg_y + t->seg_slope * (x - t->seg_x0);
-	if (x >= t->x_last)
-		return t->y_last;
 	return steer_table_eval_search(t, x);
 }
 
@@ -243,7 +283,21 @@ static inline void steer_table2_hold(steer_table2 *p, const core_lut2 *t, double
 		steer_table2_row_set(p, t, p->seg);
 }
 
-/* steer_table2_eval outside the held segment */
+/* An end of a 2-D table held as the copy (steer_table_clamp_set; row_seg -1: no row's) */
+static inline void steer_table2_clamp_set(steer_table2 *p, const core_lut2 *t, int upper)
+{
+	const double xe = upper ? t->x[p->n - 1] : t->x[0], y = upper ? p->y_last : p->y_first;
+	if (!steer_clamp_ok(xe, y, upper))
+		return;
+	p->row_seg = -1;
+	p->row_x0 = upper ? xe : -STEER_TABLE_FAR;
+	p->row_x1 = upper ? STEER_TABLE_FAR : xe;
+	p->row_y = y;
+	p->row_slope = 0.0;
+}
+
+/* steer_table2_eval outside its copy: the clamps (held as the copy where they can be) and
+ * the search from seg */
 static __attribute__((noinline, unused)) double
 steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
 {
@@ -253,15 +307,21 @@ steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
 		return isnan(x) ? x : p->y_first;
 	int i = p->seg;
 	if (x < xs[i]) {
-		if (!(x > xs[0]))
+		if (!(x > xs[0])) {
+			if (x < xs[0] && x >= -STEER_TABLE_FAR)
+				steer_table2_clamp_set(p, t, 0);
 			return p->y_first;
+		}
 		do
 			i--;
 		while (x < xs[i]);
 		p->seg = i;
 	} else if (x >= xs[i + 1]) {
-		if (x >= xs[n - 1])
+		if (x >= xs[n - 1]) {
+			if (x < STEER_TABLE_FAR)
+				steer_table2_clamp_set(p, t, 1);
 			return p->y_last;
+		}
 		do
 			i++;
 		while (x >= xs[i + 1]);
@@ -273,9 +333,9 @@ steer_table2_eval_search(steer_table2 *p, const core_lut2 *t, double x)
 }
 
 /* core_lut2_eval(t, x, y held) to rounding (the blend in x and y in the other order, by a
- * slope: a few ulp), clamped at the ends; the search as steer_table_eval. The held
- * segment (row_seg, which is seg once formed) is tested first: inside it the search would
- * stay there and give the same. */
+ * slope: a few ulp), clamped at the ends; the search as steer_table_eval. The copy (the
+ * held segment row_seg, which is seg once formed, or an end: steer_table2_clamp_set) is
+ * tested first: inside it the search would give the same. */
 static inline double steer_table2_eval(steer_table2 *p, const core_lut2 *t, double x)
 {
 	if (__builtin_expect(x >= p->row_x0 && x < p->row_x1, 1))

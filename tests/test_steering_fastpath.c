@@ -434,22 +434,31 @@ static int prepared_tables_match_lut(void)
 					}
 				}
 		}
-	static const int sizes[][2] = {{1, 1}, {1, 5}, {6, 1}, {2, 2}, {15, 6}, {7, 4}, {32, 32}};
-	for (size_t sz = 0; sz < sizeof sizes / sizeof sizes[0]; sz++) {
+	static const int sizes[][2] = {{1, 1},  {1, 5}, {6, 1},   {2, 2},
+	                               {15, 6}, {7, 4}, {32, 32}, {5, 3}};
+	const size_t nsz = sizeof sizes / sizeof sizes[0];
+	for (size_t sz = 0; sz < nsz; sz++) {
 		int nx = sizes[sz][0], ny = sizes[sz][1];
 		double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
 		static double z[CORE_LUT_MAX * CORE_LUT_MAX];
 		axis(x, nx, 0);
 		axis(y, ny, 1);
-		for (int i = 0; i < nx * ny; i++)
-			z[i] = -100.0 + 200.0 * rnd();
+		for (int i = 0; i < nx * ny; i++) /* the last: -0 at the ends (clamp signs) */
+			z[i] = sz == nsz - 1 && (i % nx == 0 || i % nx == nx - 1)
+			               ? -0.0
+			               : -100.0 + 200.0 * rnd();
 		static core_lut2 t;
 		core_err e;
 		ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
 		static steer_table2 p;
 		steer_table2_axis(&p, &t);
-		double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+		double qx[3 * CORE_LUT_MAX + 60], qy[3 * CORE_LUT_MAX + 50];
 		int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+		static const double far[] = {
+		        0x1p1023, -0x1p1023, 0x1.fffffffffffffp1022, -0x1.fffffffffffffp1022,
+		        DBL_MAX,  -DBL_MAX};
+		for (size_t i = 0; i < sizeof far / sizeof far[0]; i++)
+			qx[nqx++] = far[i];
 		for (int j = 0; j < nqy; j++) {
 			const double scale = j % 3 == 0 ? 1.0 : 0.7;
 			steer_table2_hold(&p, &t, qy[j], scale);
@@ -471,6 +480,22 @@ static int prepared_tables_match_lut(void)
 	return 0;
 }
 
+/* steer_table's copy is segment seg's or a clamped end's (steer_table_clamp_set) */
+static int table_copy_ok(const steer_table *t)
+{
+	const int i = t->seg;
+	if (same_bits(t->seg_x0, t->x[i]) && same_bits(t->seg_x1, t->x[i + 1]))
+		return same_bits(t->seg_y, t->y[i]) && same_bits(t->seg_slope, t->slope[i]);
+	if (!same_bits(t->seg_slope, 0.0))
+		return 0;
+	if (same_bits(t->seg_y, -0.0)) /* never at -0 */
+		return 0;
+	if (same_bits(t->seg_x0, t->x_last)) /* above */
+		return t->seg_x1 == 0x1p1023 && same_bits(t->seg_y, t->y_last);
+	return t->seg_x0 == -0x1p1023 && same_bits(t->seg_x1, t->x[0]) &&
+	       same_bits(t->seg_y, t->y[0]);
+}
+
 /* The tables' first test, the copy of the held segment (steer_table_eval,
  * steer_table2_eval), against the search from that segment alone (the evaluation as it was
  * before the copy: steer_table_eval_search, steer_table2_eval_search), bit for bit and in
@@ -479,44 +504,68 @@ static int prepared_tables_match_lut(void)
 static int table_segment_copy_is_exact(void)
 {
 	for (int n = 1; n <= CORE_LUT_MAX; n++)
-		for (int trial = 0; trial < 6; trial++) {
+		for (int trial = 0; trial < 8; trial++) {
 			double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
 			axis(x, n, trial % 2);
+			/* 6, 7: far out, where x - x[0] (x - x[n-1]) of a query beyond the other
+			 * end overflows: the end is not held as the copy */
+			for (int i = 0; trial >= 6 && i < n; i++)
+				x[i] = (trial == 6 ? 1.0 : -1.0) *
+				       (0x1.2p1022 + 0x1p1021 * (trial == 6 ? i : n - 1 - i) / n);
 			for (int i = 0; i < n; i++)
 				y[i] = trial == 2 ? -0.0
 				                  : -10.0 + 20.0 * rnd(); /* -0: clamp signs */
 			steer_table a, b;
 			steer_table_set(&a, x, y, n, 1.0);
 			steer_table_set(&b, x, y, n, 1.0);
-			double q[3 * CORE_LUT_MAX + 50];
+			double q[3 * CORE_LUT_MAX + 60];
 			int nq = queries(x, n, q);
+			/* about the ends of a held clamp (+-2^1023) and beyond */
+			static const double far[] = {0x1p1023,
+			                             -0x1p1023,
+			                             0x1.fffffffffffffp1022,
+			                             -0x1.fffffffffffffp1022,
+			                             DBL_MAX,
+			                             -DBL_MAX,
+			                             0x1p1022,
+			                             -0x1p1022};
+			for (size_t i = 0; i < sizeof far / sizeof far[0]; i++)
+				q[nq++] = far[i];
 			for (int rep = 0; rep < 3; rep++)
 				for (int k = 0; k < nq; k++) {
 					int j = rep == 1 ? nq - 1 - k : rep == 2 ? (k * 7) % nq : k;
 					double va = steer_table_eval(&a, q[j]);
 					double vb = steer_table_eval_search(&b, q[j]);
 					ENSURE(same_bits(va, vb) || (isnan(va) && isnan(vb)));
-					ENSURE(a.seg == b.seg && same_bits(a.seg_x0, a.x[a.seg]) &&
-					       same_bits(a.seg_slope, a.slope[a.seg]));
+					ENSURE(a.seg == b.seg && table_copy_ok(&a));
 				}
 		}
-	static const int sizes[][2] = {{1, 1}, {1, 5}, {6, 1}, {2, 2}, {15, 6}, {7, 4}, {32, 32}};
-	for (size_t sz = 0; sz < sizeof sizes / sizeof sizes[0]; sz++) {
+	static const int sizes[][2] = {{1, 1},  {1, 5}, {6, 1},   {2, 2},
+	                               {15, 6}, {7, 4}, {32, 32}, {5, 3}};
+	const size_t nsz = sizeof sizes / sizeof sizes[0];
+	for (size_t sz = 0; sz < nsz; sz++) {
 		int nx = sizes[sz][0], ny = sizes[sz][1];
 		double x[CORE_LUT_MAX], y[CORE_LUT_MAX];
 		static double z[CORE_LUT_MAX * CORE_LUT_MAX];
 		axis(x, nx, 0);
 		axis(y, ny, 1);
-		for (int i = 0; i < nx * ny; i++)
-			z[i] = -100.0 + 200.0 * rnd();
+		for (int i = 0; i < nx * ny; i++) /* the last: -0 at the ends (clamp signs) */
+			z[i] = sz == nsz - 1 && (i % nx == 0 || i % nx == nx - 1)
+			               ? -0.0
+			               : -100.0 + 200.0 * rnd();
 		static core_lut2 t;
 		core_err e;
 		ENSURE(core_lut2_set(&t, x, nx, y, ny, z, &e) == CORE_OK);
 		static steer_table2 a, b;
 		steer_table2_axis(&a, &t);
 		steer_table2_axis(&b, &t);
-		double qx[3 * CORE_LUT_MAX + 50], qy[3 * CORE_LUT_MAX + 50];
+		double qx[3 * CORE_LUT_MAX + 60], qy[3 * CORE_LUT_MAX + 50];
 		int nqx = queries(x, nx, qx), nqy = queries(y, ny, qy);
+		static const double far[] = {
+		        0x1p1023, -0x1p1023, 0x1.fffffffffffffp1022, -0x1.fffffffffffffp1022,
+		        DBL_MAX,  -DBL_MAX};
+		for (size_t i = 0; i < sizeof far / sizeof far[0]; i++)
+			qx[nqx++] = far[i];
 		for (int j = 0; j < nqy; j++) {
 			const double scale = j % 3 == 0 ? 1.0 : 0.7;
 			steer_table2_hold(&a, &t, qy[j], scale);
@@ -854,7 +903,10 @@ static int step_late_failure(steer_system *a, steer_system *b, const steer_input
 /* steer_substeps (n sub-steps in one call) is n steer_substep calls, bit for bit, in the
  * state and the last output: both kinds and layouts, the Cardan joints, both drives, both
  * feedbacks, every effect on, the rack driven into its end stops; and a failure names the
- * same sub-step and leaves the same state. */
+ * same sub-step and leaves the same state. defs[4] and defs[5] take eps.c's eps_fast_run
+ * (the sub-steps off the stops checked once at the end): into the stops it hands over to
+ * the checked sub-steps in the middle of a call, and the overflowing rack force of the
+ * torque drive's failure below goes non-finite inside it, so the call runs again checked. */
 static int substeps_match_substep(void)
 {
 	steer_def defs[6] = {steer_default_def(STEER_EPS),       steer_default_def(STEER_EPS),
