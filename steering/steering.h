@@ -247,7 +247,9 @@ typedef struct steer_lugre {
 typedef struct steer_table {
 	int n;   /* breakpoints, >= 2 (a one-point table is held as two equal points) */
 	int seg; /* segment of the last evaluation, in [0, n - 2] */
-	/* segment seg: x[seg], x[seg + 1], y[seg], slope[seg] (the first test of an evaluation) */
+	/* the first test of an evaluation: segment seg (x[seg], x[seg + 1], y[seg], slope[seg]),
+	 * or a clamped end held as a segment of slope +0 out to +-STEER_TABLE_FAR
+	 * (steer_private.h steer_table_clamp_set) */
 	double seg_x0, seg_x1, seg_y, seg_slope;
 	double x_last, y_last; /* x[n - 1], y[n - 1] (the upper clamp) */
 	double x[CORE_LUT_MAX];
@@ -265,8 +267,11 @@ typedef struct steer_table2 {
 	int row0, row1;         /* offsets of the two rows around y in the table's z */
 	double fy, scale;       /* fraction between the rows; factor on every value */
 	double y_first, y_last; /* the values at x[0] and x[n-1] (the clamped ends) */
-	double row_y, row_slope;     /* value at x[row_seg] and slope along that segment */
-	double row_x0, row_x1;       /* x[row_seg], x[row_seg + 1]; NaN while row_seg is -1 */
+	/* value and slope along segment row_seg, or a clamped end held with slope +0
+	 * (steer_table2_clamp_set) */
+	double row_y, row_slope;
+	double row_x0, row_x1; /* x[row_seg], x[row_seg + 1] (or the end's range); NaN while row_seg
+	                          is -1 */
 	double inv_dx[CORE_LUT_MAX]; /* 1 / (x[i+1] - x[i]) */
 } steer_table2;
 
