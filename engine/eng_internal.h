@@ -177,6 +177,21 @@ typedef struct eng_body {
 	void *ode;         /* dBodyID */
 } eng_body;
 
+/* One semi-implicit Euler step of a body from its accelerations a (linear, then angular):
+ * v += h a, w += h alpha, x += h v, q turned by h w (and R from it). The star's hub
+ * (mls_star.c) and the general path's bodies (massless.c) both take it. */
+static inline __attribute__((always_inline)) void eng_body_euler_inl(eng_body *bd, const double *a,
+                                                                     double h)
+{
+	double dth[3];
+	v3_axpy(bd->v, h, a);
+	v3_axpy(bd->w, h, a + 3);
+	v3_axpy(bd->x, h, bd->v);
+	v3_scale(dth, bd->w, h);
+	eng_quat_rotate_inl(bd->q, dth);
+	eng_quat_to_rot_inl(bd->q, bd->R);
+}
+
 typedef struct eng_joint {
 	char name[ENG_NAME_LEN];
 	eng_joint_type type;

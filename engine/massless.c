@@ -985,6 +985,16 @@ void eng_mls_springs(eng_world *w)
 		eng_springs_apply(w);
 }
 
+/* the rotors' spin and angle, semi-implicit Euler */
+static inline __attribute__((always_inline)) void rotors_euler(eng_world *w, double h)
+{
+	for (int i = 0; i < w->nrot; i++) {
+		eng_rotor *r = &w->rotor[i];
+		r->spin += h * r->torque / r->Is;
+		r->angle += h * r->spin;
+	}
+}
+
 /* Semi-implicit Euler of the bodies the star does not hold (all of them on
  * the general path): v += h a, x += h v, q by h w. */
 static void integrate_bodies(eng_world *w, const double *x)
@@ -992,16 +1002,8 @@ static void integrate_bodies(eng_world *w, const double *x)
 	eng_mls *s = w->mls;
 	const double h = w->def.dt_s;
 	for (int n = 0; n < s->nother; n++) {
-		eng_body *bd = &w->body[s->other[n]];
 		const int b = s->other[n];
-		const double *a = x + s->node[s->body_node[b]].vec_off;
-		double dth[3];
-		v3_axpy(bd->v, h, a);
-		v3_axpy(bd->w, h, a + 3);
-		v3_axpy(bd->x, h, bd->v);
-		v3_scale(dth, bd->w, h);
-		eng_quat_rotate_inl(bd->q, dth);
-		eng_quat_to_rot_inl(bd->q, bd->R);
+		eng_body_euler_inl(&w->body[b], x + s->node[s->body_node[b]].vec_off, h);
 	}
 }
 
@@ -1109,11 +1111,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 		}
 	}
 	if (direct) { /* the rest of the step in the star's lanes */
-		for (int i = 0; i < w->nrot; i++) {
-			eng_rotor *r = &w->rotor[i];
-			r->spin += h * r->torque / r->Is;
-			r->angle += h * r->spin;
-		}
+		rotors_euler(w, h);
 		double viol = 0.0;
 		int worst = -1;
 		int r = mls_star_step_b(w, st, x, &viol);
@@ -1127,11 +1125,7 @@ int eng_mls_step(eng_world *w, core_err *e)
 	}
 	/* semi-implicit Euler: the other bodies, then the star's leaves */
 	integrate_bodies(w, x);
-	for (int i = 0; i < w->nrot; i++) {
-		eng_rotor *r = &w->rotor[i];
-		r->spin += h * r->torque / r->Is;
-		r->angle += h * r->spin;
-	}
+	rotors_euler(w, h);
 	double viol = 0.0;
 	int worst = -1;
 	if (star) {

@@ -972,16 +972,7 @@ static inline __attribute__((always_inline)) void hub_rhs(const eng_world *w, co
 static inline __attribute__((always_inline)) void hub_integrate(eng_world *w, const mls_star *st,
                                                                 const double *x)
 {
-	eng_body *bd = &w->body[st->hub];
-	const double h = w->def.dt_s;
-	const double *a = x + st->hub_off;
-	double dth[3];
-	v3_axpy(bd->v, h, a);
-	v3_axpy(bd->w, h, a + 3);
-	v3_axpy(bd->x, h, bd->v);
-	v3_scale(dth, bd->w, h);
-	eng_quat_rotate_inl(bd->q, dth);
-	eng_quat_to_rot_inl(bd->q, bd->R);
+	eng_body_euler_inl(&w->body[st->hub], x + st->hub_off, w->def.dt_s);
 }
 
 static inline __attribute__((always_inline)) void hub_project(eng_world *w, const mls_star *st,
