@@ -18,13 +18,26 @@
  * 3. The phases of that run on their own, over 20 x REPEATS repetitions:
  *    reading the vehicle file (veh_def_load), building the vehicle
  *    (veh_create, massless), and the run (veh_run: build + steps + trace).
+ * 4. The same 10 s weave as a user runs it, a process each time:
+ *    `steerlab run weave --vehicle VEHICLE --duration 10 --quiet`, 4 x
+ *    REPEATS times, and REPEATS times more with `-o FILE` (the CSV written);
+ *    wall time from the spawn to the exit and the child's CPU time (wait4),
+ *    min / median / max, and /bin/true spawned alike for the cost of a
+ *    process alone.
  */
 #include "vehicle.h"
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
+
+extern char **environ;
 
 static double cpu_s(void)
 {
@@ -155,7 +168,8 @@ static int trace_cost(const char *path, int reps)
 	printf("  the same without recording: CPU min %.1f ms (with the trace %.1f ms: %.1f ms "
 	       "for the 49 channels)\n",
 	       1e3 * best[0], 1e3 * best[1], 1e3 * (best[1] - best[0]));
-	printf("  its 10000-step loop (maneuver, driver, steps, trace): wall min %.1f ms, %.2f us a "
+	printf("  its 10000-step loop (maneuver, driver, steps, trace): wall min %.1f ms, %.2f us "
+	       "a "
 	       "step (without recording %.1f ms, %.2f us)\n",
 	       1e3 * loop[1], 1e2 * loop[1], 1e3 * loop[0], 1e2 * loop[0]);
 	return 0;
@@ -206,6 +220,72 @@ static int phase_bench(const char *path, int reps)
 	free(tc);
 	free(tr);
 	return 0;
+}
+
+/* argv spawned with stdout on /dev/null: wall time to its exit and its CPU
+ * time (user + system); nonzero after printing why when it did not exit 0. */
+static int spawn_timed(char *const *argv, double *wall_s, double *cpu_s_out)
+{
+	posix_spawn_file_actions_t fa;
+	posix_spawn_file_actions_init(&fa);
+	posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+	pid_t pid;
+	long long t0 = core_now_ns();
+	int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+	posix_spawn_file_actions_destroy(&fa);
+	if (rc != 0)
+		return printf("spawn %s: %s\n", argv[0], strerror(rc)), 1;
+	int status;
+	struct rusage ru;
+	if (wait4(pid, &status, 0, &ru) != pid)
+		return printf("wait for %s failed\n", argv[0]), 1;
+	*wall_s = 1e-9 * (double)(core_now_ns() - t0);
+	*cpu_s_out = (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+	             1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+	if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+		return printf("%s did not exit 0 (status %d)\n", argv[0], status), 1;
+	return 0;
+}
+
+/* 4: n processes of argv; prints wall and CPU min / median / max under
+ * label, and the factor faster than a 10 s maneuver's real time when
+ * factor. */
+static int process_bench(const char *label, char *const *argv, int n, int factor)
+{
+	double *wall = malloc((size_t)n * sizeof(double));
+	double *cpu = malloc((size_t)n * sizeof(double));
+	for (int r = 0; r < n; r++)
+		if (spawn_timed(argv, &wall[r], &cpu[r]))
+			return free(wall), free(cpu), 1;
+	core_stats w = core_stats_compute(wall, (size_t)n);
+	core_stats c = core_stats_compute(cpu, (size_t)n);
+	printf("  %-22s wall min %.1f / median %.1f / max %.1f ms, CPU min %.1f / median %.1f "
+	       "ms (%d runs)",
+	       label, 1e3 * w.min, 1e3 * w.median, 1e3 * w.max, 1e3 * c.min, 1e3 * c.median, n);
+	if (factor)
+		printf(": %.0fx faster than real time (median wall), %.0fx (min)", 10.0 / w.median,
+		       10.0 / w.min);
+	printf("\n");
+	free(wall);
+	free(cpu);
+	return 0;
+}
+
+static int process_benches(const char *path, int reps)
+{
+	char out[700];
+	snprintf(out, sizeof out, "%s/bench_vehicle_run.csv", STEERLAB_TEST_TMP);
+	char *run[] = {STEERLAB_CLI, "run", "weave",   "--vehicle", (char *)path,
+	               "--duration", "10",  "--quiet", NULL};
+	char *run_o[] = {STEERLAB_CLI, "run",     "weave", "--vehicle", (char *)path, "--duration",
+	                 "10",         "--quiet", "-o",    out,         NULL};
+	char *truth[] = {"/bin/true", NULL};
+	printf("\n10 s weave as a process (`steerlab run weave --vehicle %s --duration 10 "
+	       "--quiet`):\n",
+	       path);
+	return process_bench("/bin/true", truth, 4 * reps, 0) ||
+	       process_bench("steerlab run", run, 4 * reps, 1) ||
+	       process_bench("steerlab run -o FILE", run_o, reps, 1);
 }
 
 int main(int argc, char **argv)
@@ -273,5 +353,5 @@ int main(int argc, char **argv)
 	free(wall);
 	free(csv);
 	free(cpu);
-	return phase_bench(path, 20 * reps);
+	return phase_bench(path, 20 * reps) || process_benches(path, reps);
 }

@@ -71,4 +71,6 @@ add_executable(bench_vehicle bench_vehicle.c)
 target_link_libraries(bench_vehicle PRIVATE steerlab_vehicle steerlab_core)
 target_compile_definitions(bench_vehicle PRIVATE
 	STEERLAB_ASSETS_DIR="${STEERLAB_ASSETS_DIR}"
-	STEERLAB_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+	STEERLAB_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+	STEERLAB_CLI="$<TARGET_FILE:steerlab>")
+add_dependencies(bench_vehicle steerlab)
