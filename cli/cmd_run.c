@@ -57,8 +57,9 @@ static void run_usage(FILE *f, const char *cmd, int allow_engine)
 	        "                   the vehicle file's road, else flat and dry\n"
 	        "  --progress       progress on stderr even when it is not a terminal\n"
 	        "  --quiet          no summary\n"
-	        "exit: 0 done, 1 the run stopped on a numerical failure (the trace keeps every\n"
-	        "finite sample), 2 bad usage or bad input\n");
+	        "exit: 0 done, 1 the run stopped early: a numerical failure, the car turned\n"
+	        "over, or an input forcing the rack past lock (the trace keeps every finite\n"
+	        "sample; the message says which), 2 bad usage or bad input\n");
 }
 
 static int parse_num(const char *cmd, const char *opt, const char *s, double lo, double hi,

@@ -196,7 +196,7 @@ STEER_LANES_INLINE int eps_core(steer_system *s, eps_state *st, double sw_angle_
 		ws.z_kp = st->z_kp;
 		ws.valid = st->delta_valid;
 		steer_wheel_forces(s, y, &ws);
-		f_rack = ws.rack_force_n;
+		f_rack = ws.rack_force_n + rack_force_n; /* the road wheels' and the stops' */
 	}
 
 	/* elastic and viscous couplings, eq. 4; K1, D1 act behind the intermediate shaft's
@@ -362,8 +362,11 @@ STEER_LANES_INLINE int eps_substep_k(steer_system *s, const steer_substeps_input
 		angle_k = steer_substep_angle(in, k);
 	steer_lugre4_load ld;
 	const steer_lugre4_load *ldp = NULL;
-	if (!kingpin) {
-		const double tau = s->def.rack.gain_m_rad;
+	const double tau = s->def.rack.gain_m_rad;
+	if (kingpin) {
+		/* the road wheels' force comes from the wheel DOF (eps_core); the stops add */
+		f_rack = steer_rack_stop_force(in, tau * st->th3, tau * st->w3);
+	} else {
 		const double x = tau * st->th3, xm = in->stop_travel_m;
 		if (held && !(x > xm) && !(x < -xm)) {
 			/* off the stops: the rack force and the lanes' terms at it, held */

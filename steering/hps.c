@@ -153,7 +153,8 @@ int steer_hps_step(steer_system *s, const steer_input *in, steer_output *out)
 
 /* steer_substeps for the hydraulic steering (steering.c checked what is held): sub-step k
  * of n as steer_substep with the angle a0 + (a1 - a0) k / n and the rack force plus the end
- * stops' push from the rack at the start of the sub-step. */
+ * stops' push from the rack at the start of the sub-step (with kingpin feedback the stops'
+ * push alone). */
 int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
                        int *failed)
 {
@@ -166,9 +167,11 @@ int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_ou
 	si.driver_torque_nm = in->driver_torque_nm;
 	for (int k = 1; k <= n; k++) {
 		si.sw_angle_rad = steer_substep_angle(in, k);
-		if (rack_feedback)
-			si.rack_force_n =
-			        in->rack_force_n + steer_rack_stop_force(in, s->q[2], s->qd[2]);
+		/* kingpin feedback: the stops alone (the road wheels' force is the wheel DOF's) */
+		si.rack_force_n =
+		        rack_feedback
+		                ? in->rack_force_n + steer_rack_stop_force(in, s->q[2], s->qd[2])
+		                : steer_rack_stop_force(in, s->q[2], s->qd[2]);
 		int rc = CORE_EINVAL;
 		if (CORE_ALWAYS(!(angle && !isfinite(si.sw_angle_rad)) &&
 		                isfinite(si.rack_force_n)))

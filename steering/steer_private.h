@@ -540,7 +540,7 @@ static inline double steer_road_feedback(const steer_system *s, const steer_inpu
 	ws->z_kp = s->fr_kp.z;
 	ws->valid = s->delta_valid;
 	steer_wheel_forces(s, rack_pos_m, ws);
-	return ws->rack_force_n;
+	return ws->rack_force_n + in->rack_force_n; /* the road wheels' and any other (stops) */
 }
 
 /* the EPS tables at a speed (steer_prepare) */
@@ -557,7 +557,6 @@ int steer_eps_substeps(steer_system *s, const steer_substeps_input *in, steer_ou
 int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,
                        int *failed);
 
-/* The rack's end stops of steer_substeps_input at the rack's travel x and speed v. */
 /* steer_substeps: the steering-wheel angle of sub-step k of n, linear from a0 to a1 */
 static inline double steer_substep_angle(const steer_substeps_input *in, int k)
 {
@@ -565,6 +564,7 @@ static inline double steer_substep_angle(const steer_substeps_input *in, int k)
 	       (in->sw_angle1_rad - in->sw_angle0_rad) * (double)k / (double)in->n;
 }
 
+/* The rack's end stops of steer_substeps_input at the rack's travel x and speed v. */
 static inline double steer_rack_stop_force(const steer_substeps_input *in, double x, double v)
 {
 	const double xm = in->stop_travel_m;

@@ -482,7 +482,7 @@ static int step_input_ok(const steer_fast *f, const steer_input *in)
 	} else if (!isfinite(in->driver_torque_nm)) {
 		return 0;
 	}
-	return f->feedback != STEER_FEEDBACK_RACK_FORCE || isfinite(in->rack_force_n);
+	return isfinite(in->rack_force_n); /* either feedback adds it */
 }
 
 int steer_prepare(steer_system *s, const steer_input *in)

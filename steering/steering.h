@@ -212,10 +212,13 @@ typedef struct steer_input {
 	/* Angle drive: the rim torque includes J1 (rate - previous rate) / dt, so pass a rate
 	 * consistent with the angle. */
 	steer_feedback feedback;
-	double rack_force_n; /* STEER_FEEDBACK_RACK_FORCE: tie rods on rack, + toward +travel */
-	double fz_n[2];      /* STEER_FEEDBACK_KINGPIN: [0] left, [1] right, load > 0 */
-	double fy_n[2];      /* lateral force, ISO wheel frame, + left */
-	double mz_nm[2];     /* aligning moment about z up, + steers left */
+	/* external axial force on the rack, + toward +travel: with STEER_FEEDBACK_RACK_FORCE the
+	 * tie rods' (the vehicle's); with STEER_FEEDBACK_KINGPIN any force besides the road
+	 * wheels' (which the wheel DOF gives), e.g. the end stops; 0 for none */
+	double rack_force_n;
+	double fz_n[2];  /* STEER_FEEDBACK_KINGPIN: [0] left, [1] right, load > 0 */
+	double fy_n[2];  /* lateral force, ISO wheel frame, + left */
+	double mz_nm[2]; /* aligning moment about z up, + steers left */
 } steer_input;
 
 typedef struct steer_output {
@@ -396,7 +399,7 @@ int steer_substep(steer_system *s, const steer_input *in, steer_output *out);
  * held sw_rate_rad_s (angle drive), or applies the held driver torque (torque drive); with
  * rack-force feedback the rack force is rack_force_n plus the rack's end stops in the
  * housing, a spring-damper beyond +-stop_travel_m evaluated from the rack at the start of
- * each sub-step,
+ * each sub-step (with kingpin feedback the stops' force alone, added to the road wheels'),
  *
  *     F_stop = -stop_stiffness (y -+ stop_travel) - stop_damping ydot   for |y| > travel
  *
@@ -410,7 +413,7 @@ typedef struct steer_substeps_input {
 	double sw_angle0_rad, sw_angle1_rad; /* STEER_DRIVE_ANGLE: before and after the n */
 	double sw_rate_rad_s;                /* STEER_DRIVE_ANGLE, held */
 	double driver_torque_nm;             /* STEER_DRIVE_TORQUE, held */
-	double rack_force_n;                 /* STEER_FEEDBACK_RACK_FORCE, held */
+	double rack_force_n;                 /* STEER_FEEDBACK_RACK_FORCE, held (kingpin: unused) */
 	double stop_travel_m, stop_stiffness_n_m, stop_damping_n_s_m; /* the end stops */
 } steer_substeps_input;
 int steer_substeps(steer_system *s, const steer_substeps_input *in, steer_output *out,

@@ -922,7 +922,7 @@ static int substeps_match_substep(void)
 	 * its form with the terms as constants (eps.c, STEER_EPS_ON_FULL; with the bristles
 	 * always there, and the road wheel's angle and rate formed once: eps_lazy_ok) */
 	static steer_system a, b;
-	int stopped = 0, failures = 0, late = 0;
+	int stopped = 0, stopped_kp = 0, failures = 0, late = 0;
 	for (int k = 0; k < 6; k++)
 		for (int mode = 0; mode < 2; mode++)
 			for (int fb = 0; fb < 2; fb++) {
@@ -976,9 +976,12 @@ static int substeps_match_substep(void)
 						sb.sw_angle_rad = a_prev + (a1 - a_prev) *
 						                                   (double)j /
 						                                   (double)n;
-						if (fb == STEER_FEEDBACK_RACK_FORCE)
-							sb.rack_force_n =
-							        base + stop_from_output(&ss, &ob);
+						/* kingpin feedback: the stops' force
+						 * alone, added to the road wheels' */
+						const double stop = stop_from_output(&ss, &ob);
+						sb.rack_force_n = fb == STEER_FEEDBACK_RACK_FORCE
+						                          ? base + stop
+						                          : stop;
 						ENSURE(steer_substep(&b, &sb, &ob) == CORE_OK);
 					}
 					if (memcmp(&oa, &ob, sizeof oa) || !same_state(&a, &b)) {
@@ -991,8 +994,10 @@ static int substeps_match_substep(void)
 					rmax = fmax(rmax, fabs(oa.rack_pos_m));
 				}
 				ENSURE(rmax > 1e-3);
-				if (fb == STEER_FEEDBACK_RACK_FORCE && rmax > ss.stop_travel_m)
+				if (rmax > ss.stop_travel_m) {
 					stopped++;
+					stopped_kp += fb == STEER_FEEDBACK_KINGPIN;
+				}
 				/* a failure: an angle, a torque or a force that overflows within
 				 * the step (the angle at its second sub-step) */
 				ss.rack_force_n = 1e306;
@@ -1013,9 +1018,10 @@ static int substeps_match_substep(void)
 					sb.sw_angle_rad = ss.sw_angle0_rad +
 					                  (ss.sw_angle1_rad - ss.sw_angle0_rad) *
 					                          (double)j / (double)n;
-					if (fb == STEER_FEEDBACK_RACK_FORCE)
-						sb.rack_force_n =
-						        1e306 + stop_from_output(&ss, &ob);
+					const double stop = stop_from_output(&ss, &ob);
+					sb.rack_force_n = fb == STEER_FEEDBACK_RACK_FORCE
+					                          ? 1e306 + stop
+					                          : stop;
 					rb = steer_substep(&b, &sb, &ob);
 					fb_at = j;
 				}
@@ -1026,11 +1032,11 @@ static int substeps_match_substep(void)
 				} else
 					ENSURE(failed == 0 && !memcmp(&oa, &ob, sizeof oa));
 			}
-	printf("%d runs into the end stops, %d failures at the same sub-step (%d after the "
-	       "first)\n",
-	       stopped, failures, late);
-	/* the end stops and the failures took part */
-	ENSURE(stopped >= 4 && failures >= 8 && late >= 4);
+	printf("%d runs into the end stops (%d with kingpin feedback), %d failures at the same "
+	       "sub-step (%d after the first)\n",
+	       stopped, stopped_kp, failures, late);
+	/* the end stops (with either feedback) and the failures took part */
+	ENSURE(stopped >= 4 && stopped_kp >= 2 && failures >= 8 && late >= 4);
 	/* refused: before any prepare, n < 1, a held input not finite (sub-step 1) */
 	steer_init(&a, &defs[0]);
 	steer_substeps_input ss = {.n = 10, .stop_travel_m = INFINITY};

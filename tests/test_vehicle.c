@@ -509,6 +509,87 @@ static int divergence_stops_without_nan(void)
 	return 0;
 }
 
+/* ---- the rack's end stops ---- */
+
+/* The largest |value| of channel q. */
+static double peak_abs(const tr_trace *t, const char *q)
+{
+	const double *v = tr_values(t, q);
+	double m = 0.0;
+	for (size_t i = 0; i < t->n_samples; i++)
+		m = fmax(m, fabs(v[i]));
+	return m;
+}
+
+/* A torque-driven weave of 10 N m at the rim winds the steering to lock and
+ * back: the end stops hold the rack within 5 mm of lock, with either
+ * feedback, and the run goes to the end. eps_car (rack-force feedback, the
+ * assisted wheel at 3400 deg/s into the stop) on both engines: before the
+ * stops were stiff its tie rods broke at 6 N m. The minivan (kingpin
+ * feedback): before the stops acted there its wheel turned to 1200 deg with
+ * the rack held by the multibody's clamp 10 mm past lock. */
+static int torque_drive_holds_rack_at_lock(void)
+{
+	static const struct {
+		const char *name;
+		veh_engine eng;
+	} runs[] = {{"eps_car", VEH_ENGINE_MASSLESS},
+	            {"eps_car", VEH_ENGINE_ODE},
+	            {"minivan", VEH_ENGINE_MASSLESS}};
+	for (size_t k = 0; k < sizeof runs / sizeof runs[0]; k++) {
+		veh_def d;
+		ENSURE(load(runs[k].name, &d) == 0);
+		veh_maneuver_def m = veh_maneuver_default_def(VEH_MAN_WEAVE);
+		m.input = VEH_INPUT_TORQUE;
+		m.amplitude = 10.0;
+		m.duration_s = runs[k].eng == VEH_ENGINE_ODE ? 4.0 : 6.0;
+		int rc;
+		core_err e;
+		tr_trace *t = run(&d, runs[k].eng, &m, &rc, &e);
+		ENSURE(rc == 0 && t != NULL && no_nan(t));
+		const double lock_mm = 1e3 * d.rack_travel_max_m;
+		const double rack_mm = 1e3 * peak_abs(t, "rack_pos");
+		const double wheel_deg = peak_abs(t, "steer_angle") / CORE_DEG;
+		printf("%s %s: rack at most %.2f mm (lock %.0f mm), wheel at most %.0f deg\n",
+		       runs[k].name, runs[k].eng == VEH_ENGINE_ODE ? "ode" : "massless", rack_mm,
+		       lock_mm, wheel_deg);
+		ENSURE(rack_mm > lock_mm);       /* it went to the stop */
+		ENSURE(rack_mm < lock_mm + 5.0); /* and the stop held it */
+		ENSURE(wheel_deg < 720.0);       /* two turns lock to lock at most */
+		tr_destroy(t);
+	}
+	return 0;
+}
+
+/* A steering robot turning the wheel past lock (700 deg on eps_car, whose
+ * lock is some 560 deg) forces the rack through its stop: the run stops with
+ * that cause, not a multibody failure, and keeps every sample up to it. */
+static int angle_past_lock_stops_with_cause(void)
+{
+	veh_def d;
+	ENSURE(load("eps_car", &d) == 0);
+	veh_maneuver_def m = veh_maneuver_default_def(VEH_MAN_WEAVE);
+	m.amplitude = 700.0 * CORE_DEG;
+	m.duration_s = 4.0;
+	veh_run_def rd = veh_run_default_def();
+	rd.maneuver = m;
+	veh_maneuver_def_for_vehicle(&d, &rd.maneuver);
+	tr_trace *t = NULL;
+	veh_run_result res;
+	core_err e;
+	core_err_clear(&e);
+	int rc = veh_run(&d, &rd, &t, &res, &e);
+	printf("rc %d after %zu steps: %s\n", rc, res.steps, e.msg);
+	ENSURE(rc == CORE_ERANGE && res.failed);
+	ENSURE(strstr(e.msg, "eps_car at t = ") != NULL);
+	ENSURE(strstr(e.msg, "turns the wheel past lock") != NULL);
+	ENSURE(strstr(e.msg, "end stop at 75 mm") != NULL);
+	ENSURE(t != NULL && t->n_samples == res.steps + 1 && no_nan(t));
+	ENSURE(res.steps > 1000 && res.steps < 3000); /* on the way to 700 deg, not at once */
+	tr_destroy(t);
+	return 0;
+}
+
 /* Two multibody vehicles of one file, at speed, the rack moving; loads on
  * the wheels as the tyres would put them (a force at the contact patch, a
  * moment about the normal, a drive torque), different at each wheel. */
@@ -1074,6 +1155,8 @@ static const test_case cases[] = {
         {"bad_steering_path", bad_steering_path},
         {"bad_feedback_name", bad_feedback_name},
         {"divergence_stops_without_nan", divergence_stops_without_nan},
+        {"torque_drive_holds_rack_at_lock", torque_drive_holds_rack_at_lock},
+        {"angle_past_lock_stops_with_cause", angle_past_lock_stops_with_cause},
         {"nan_input_refused", nan_input_refused},
         {"batched_loads_and_read_back_match", batched_loads_and_read_back_match},
         {"trace_append_names_bad_channel", trace_append_names_bad_channel},

@@ -22,6 +22,8 @@ steerlab_add_test_program(test_vehicle
 		bad_steering_path
 		bad_feedback_name
 		divergence_stops_without_nan
+		torque_drive_holds_rack_at_lock
+		angle_past_lock_stops_with_cause
 		nan_input_refused
 		batched_loads_and_read_back_match
 		trace_append_names_bad_channel

@@ -410,11 +410,29 @@ static void read_state(veh *v)
 /* The rack's end stops in the housing: a stiff spring-damper beyond
  * +-rack_travel_max_m (lock), so a driver torque cannot wind the steering past
  * it. Evaluated by the steering at every sub-step (10 kHz) from its own rack
- * (steer_substeps). */
+ * (steer_substeps), with either feedback.
+ *
+ * 3e7 N/m (chosen: the rack's stop washer on the housing) holds the rack a
+ * third of a mm past lock at 10 kN, and within 5 mm where the EPS car's rack,
+ * carrying some 650 kg of the wheels' inertia near lock, hits it at 0.5 m/s (a
+ * 10 N m torque-driven weave spins the assisted wheel at 3400 deg/s). It must:
+ * beyond lock the linkage heads for its toggle point (the steering arm in line
+ * with the tie rod), where the wheels' inertia seen at the rack climbs without
+ * bound (eps_car: 350 kg at 72 mm, 2900 kg at 82 mm, rack_inertia.c), and the
+ * coupled steering and multibody go unstable there. The former 5e4 N/m let a
+ * 6 N m torque-driven weave on eps_car run the rack 6 mm past lock into that
+ * region, where the multibody's tie rods broke (massless and ODE alike); with
+ * kingpin feedback there were no stops at all and the minivan's wheel turned
+ * to 1200 deg. Explicit at the 0.1 ms sub-step against the rack's own mass,
+ * the least on it (3 kg; the EPS pinion DOF and the minivan's rack carry
+ * more): omega dt = sqrt(3e7 / 3) 1e-4 = 0.32, inside the stable range with
+ * room; 3e3 N s/m damps the bounce (c dt / m = 0.1). Torque-driven weaves and
+ * slaloms up to 30 N m run on every vehicle and engine (tests/test_vehicle.c
+ * holds one at 10 N m). */
 static void rack_stops(const veh_def *d, steer_substeps_input *ss)
 {
 	ss->stop_travel_m = d->rack_travel_max_m;
-	ss->stop_stiffness_n_m = 5e4;
+	ss->stop_stiffness_n_m = 3e7;
 	ss->stop_damping_n_s_m = 3e3;
 }
 
@@ -432,6 +450,26 @@ static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
 	va_end(ap);
 	v->failed = 1;
 	return core_errorf(e, code, "%s at t = %.3f s: %s", v->def.name, v->st.t_s, msg);
+}
+
+/* How far past lock the rack may go before the run stops: 50 kN on the
+ * stops (rack_stops), beyond any driver with assist; half the multibody's
+ * margin (veh_build_mb_def: lock + 10 mm). */
+#define RACK_PAST_LOCK_M 0.005
+
+static __attribute__((noinline, cold)) int rack_past_lock(veh *v, core_err *e)
+{
+	const double x = v->so.rack_pos_m, lock = v->def.rack_travel_max_m;
+	if (v->cd.input == VEH_INPUT_ANGLE)
+		return fail(
+		        v, e, CORE_ERANGE,
+		        "the steering-wheel angle input (%.0f deg) turns the wheel past lock: "
+		        "the rack is %.1f mm beyond its end stop at %.0f mm (rack_travel_max_m)",
+		        v->so.sw_angle_rad / CORE_DEG, 1e3 * (fabs(x) - lock), 1e3 * lock);
+	return fail(v, e, CORE_ERANGE,
+	            "the driver torque (%.1f N m) forces the rack %.1f mm through its end stop at "
+	            "%.0f mm (rack_travel_max_m)",
+	            v->so.sw_torque_nm, 1e3 * (fabs(x) - lock), 1e3 * lock);
 }
 
 /* The state must stay finite and physical; names the first bad one (the
@@ -590,6 +628,11 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	if (steer_substeps(&v->steer, &ss, &v->so, &bad_substep) != CORE_OK)
 		return fail(v, e, CORE_ENUM,
 		            "steering system: a state went non-finite (sub-step %d)", bad_substep);
+	/* the end stops hold the rack within 1-2 mm of lock at 10 kN (rack_stops):
+	 * further out an input is forcing it through them, and the linkage nears
+	 * its toggle point, so the run stops here with the cause */
+	if (__builtin_expect(fabs(v->so.rack_pos_m) > d->rack_travel_max_m + RACK_PAST_LOCK_M, 0))
+		return rack_past_lock(v, e);
 	v->prev_angle_cmd = a1;
 	/* 5: the rack drives the multibody */
 	veh_mb_set_rack(v->mb, v->so.rack_pos_m, v->so.rack_vel_m_s);
