@@ -610,25 +610,13 @@ typedef double w4u __attribute__((vector_size(32), aligned(8), may_alias));
 /* component k of four 3-vectors */
 #define LANES4(a, k) ((w4){(a)[0][k], (a)[1][k], (a)[2][k], (a)[3][k]})
 
-/* Four rotors with the carriers' state published (massless), rotor i in
- * lane i: the rotors r and carriers b, and in lanes the rotors' world
- * centres c and axes a and the centres less the carriers' centres of mass
- * rc. Inlined into both clones of its callers. */
-static inline __attribute__((always_inline)) void
-rotor4_gather(const eng_world *w, const eng_rotor4 *s, const eng_rotor *r[4], const eng_body *b[4],
-              w4 c[3], w4 a[3], w4 rc[3])
+/* The four rotors of s and their carriers, rotor i in lane i (for the two
+ * lane forms below; w is written by one of them only). */
+static inline void rotor4_of(eng_world *w, const eng_rotor4 *s, eng_rotor *r[4], eng_body *b[4])
 {
 	for (int i = 0; i < 4; i++) {
 		r[i] = &w->rotor[s->rotor[i]];
 		b[i] = &w->body[s->carrier[i]];
-	}
-	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
-	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
-	const double *xp[4] = {b[0]->x, b[1]->x, b[2]->x, b[3]->x};
-	for (int k = 0; k < 3; k++) {
-		c[k] = LANES4(cp, k);
-		a[k] = LANES4(ap, k);
-		rc[k] = c[k] - LANES4(xp, k);
 	}
 }
 
@@ -640,14 +628,20 @@ WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const eng_rotor4 *s,
                                              const double f_n[3][4], const double p_world[3][4],
                                              const double m_nm[3][4], const double drive_nm[4])
 {
-	const eng_rotor *r[4];
-	const eng_body *b[4];
-	w4 c[3], a[3], rc[3], f[3], d[3], mc[3], t[3], td[3];
-	rotor4_gather(w, s, r, b, c, a, rc);
+	eng_rotor *r[4];
+	eng_body *b[4];
+	rotor4_of(w, s, r, b);
+	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
+	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
+	const double *xp[4] = {b[0]->x, b[1]->x, b[2]->x, b[3]->x};
+	w4 c[3], a[3], f[3], d[3], mc[3], rc[3], t[3], td[3];
 	const w4 dr = {drive_nm[0], drive_nm[1], drive_nm[2], drive_nm[3]};
 	for (int k = 0; k < 3; k++) {
+		c[k] = LANES4(cp, k);
+		a[k] = LANES4(ap, k);
 		f[k] = *(const w4u *)f_n[k];
 		d[k] = *(const w4u *)p_world[k] - c[k];
+		rc[k] = c[k] - LANES4(xp, k);
 	}
 	/* v3_cross(mc, d, f); v3_add(mc, mc, m) */
 	mc[0] = d[1] * f[2] - d[2] * f[1];
@@ -673,11 +667,10 @@ WORLD_CLONES static void rotor_forces4_lanes(eng_world *w, const eng_rotor4 *s,
 		bt[k] = ((t0 + t[k]) + mc[k]) + td[k];
 	}
 	for (int i = 0; i < 4; i++) {
-		eng_body *bi = &w->body[s->carrier[i]];
-		w->rotor[s->rotor[i]].torque = tq1[i];
+		r[i]->torque = tq1[i];
 		for (int k = 0; k < 3; k++) {
-			bi->f[k] += f[k][i];
-			bi->t[k] = bt[k][i];
+			b[i]->f[k] += f[k][i];
+			b[i]->t[k] = bt[k][i];
 		}
 	}
 }
@@ -771,14 +764,20 @@ WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const eng_rotor
                                              double axis[3][4], double spin_rad_s[4],
                                              double angle_rad[4])
 {
-	const eng_rotor *r[4];
-	const eng_body *b[4];
-	w4 c[3], a[3], rr[3], om[3], cv[3];
-	rotor4_gather(w, s, r, b, c, a, rr);
+	eng_rotor *r[4];
+	eng_body *b[4];
+	rotor4_of((eng_world *)w, s, r, b); /* w only read here */
+	const double *cp[4] = {r[0]->cw, r[1]->cw, r[2]->cw, r[3]->cw};
+	const double *ap[4] = {r[0]->aw, r[1]->aw, r[2]->aw, r[3]->aw};
+	const double *xp[4] = {b[0]->x, b[1]->x, b[2]->x, b[3]->x};
 	const double *vp[4] = {b[0]->v, b[1]->v, b[2]->v, b[3]->v};
 	const double *wp[4] = {b[0]->w, b[1]->w, b[2]->w, b[3]->w};
-	for (int k = 0; k < 3; k++)
+	w4 c[3], rr[3], om[3], cv[3];
+	for (int k = 0; k < 3; k++) {
+		c[k] = LANES4(cp, k);
+		rr[k] = c[k] - LANES4(xp, k);
 		om[k] = LANES4(wp, k);
+	}
 	/* v3_cross(c, b->w, r); v3_add(out, b->v, c) */
 	cv[0] = LANES4(vp, 0) + (om[1] * rr[2] - om[2] * rr[1]);
 	cv[1] = LANES4(vp, 1) + (om[2] * rr[0] - om[0] * rr[2]);
@@ -786,7 +785,7 @@ WORLD_CLONES static void rotor_states4_lanes(const eng_world *w, const eng_rotor
 	for (int k = 0; k < 3; k++) {
 		*(w4u *)centre_m[k] = c[k];
 		*(w4u *)centre_vel_m_s[k] = cv[k];
-		*(w4u *)axis[k] = a[k];
+		*(w4u *)axis[k] = LANES4(ap, k);
 	}
 	*(w4u *)spin_rad_s = (w4){r[0]->spin, r[1]->spin, r[2]->spin, r[3]->spin};
 	*(w4u *)angle_rad = (w4){r[0]->angle, r[1]->angle, r[2]->angle, r[3]->angle};
