@@ -468,8 +468,13 @@ static int vehicle_model_step(drive_model *m, const hap_wheel_state *w, double d
 			in.throttle = dout.throttle;
 			in.brake = dout.brake;
 		}
-		if (veh_step(m->v, &in, &m->veh_err) != 0) {
+		core_err se;
+		core_err_clear(&se);
+		if (veh_step(m->v, &in, &se) != 0) {
 			*torque_nm = 0.0;
+			if (!m->veh_err.msg[0]) /* the first failure says why; later calls only
+			                           that the run has stopped */
+				m->veh_err = se;
 			return 1;
 		}
 	}
@@ -1020,6 +1025,10 @@ static int drive_offline(hap_servo *servo, session *ses, const char *out_path, d
 	int werr = session_close(ses);
 	fprintf(stderr, "steerlab drive: offline, %lld periods at %.0f Hz, %lld rows to %s\n", n,
 	        rate, ses->rows, out_path);
+	/* a model that failed (NAN) says why, as the interactive loop does */
+	if ((f & HAP_FAULT_BIT(HAP_FAULT_NAN)) && drive_model_error(model))
+		fprintf(stderr, "steerlab drive: the model stopped: %s\n",
+		        drive_model_error(model));
 	hap_servo_fini(servo);
 	hap_device_close(dev);
 	drive_model_destroy(model);

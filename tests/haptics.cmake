@@ -31,7 +31,7 @@ if(TARGET steerlab)
 		drive_crash_loses_under_1s drive_sigint_ends_cleanly
 		drive_help timing_table)
 	if(TARGET steerlab_vehicle)
-		list(APPEND HAPTICS_CASES drive_vehicle_engines)
+		list(APPEND HAPTICS_CASES drive_vehicle_engines drive_vehicle_at_lock)
 	endif()
 endif()
 steerlab_add_test_program(test_haptics

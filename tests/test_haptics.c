@@ -1966,6 +1966,40 @@ static int drive_offline_deterministic(void)
 	return 0;
 }
 
+/* The rig turning the EV's wheel slowly to +-360 deg (`--script static`), past its
+ * lock near 345 deg: the rack's end stop holds the rack at lock and the wheel is
+ * rendered against it, with no fault. Before the stop was damped (3e3 N s/m) the
+ * rack rang against it at some 100 Hz, coupled to the multibody's 1 kHz step,
+ * until the run stopped 6 mm past lock at 4.9 s. */
+static int drive_vehicle_at_lock(void)
+{
+	const char *path = STEERLAB_TEST_TMP "/drive_vehicle_lock.csv";
+	char args[512];
+	snprintf(args, sizeof args,
+	         "drive --rig sim --offline --vehicle ev --duration 8 --script static -o %s", path);
+	int st = run_cli(args, cli_out, sizeof cli_out);
+	printf("%s", cli_out);
+	ENSURE(st == 0);
+	ENSURE(strstr(cli_out, "fault") == NULL);
+	tr_trace *t;
+	core_err e;
+	ENSURE(tr_read_csv(path, &t, &e) == 0);
+	const double *rack = tr_values(t, "rack_pos"), *ang = tr_values(t, "steer_angle"),
+	             *f = tr_values(t, "fault");
+	double rmax = 0.0, amax = 0.0;
+	for (size_t i = 0; i < t->n_samples; i++) {
+		rmax = fmax(rmax, fabs(rack[i]));
+		amax = fmax(amax, fabs(ang[i]));
+		ENSURE(f[i] == 0.0);
+	}
+	printf("rack at most %.2f mm (lock 50 mm), wheel at most %.0f deg\n", 1e3 * rmax,
+	       amax / CORE_DEG);
+	ENSURE(amax > 340.0 * CORE_DEG);        /* the wheel went to lock */
+	ENSURE(rmax > 0.0499 && rmax < 0.0515); /* and the stop held the rack there */
+	tr_destroy(t);
+	return 0;
+}
+
 static int drive_vehicle_engines(void)
 {
 	/* the vehicle on both engines, offline (bit-for-bit repeatable) */
@@ -2391,6 +2425,7 @@ static const test_case cases[] = {
         {"drive_crash_loses_under_1s", drive_crash_loses_under_1s},
         {"drive_sigint_ends_cleanly", drive_sigint_ends_cleanly},
         {"drive_vehicle_engines", drive_vehicle_engines},
+        {"drive_vehicle_at_lock", drive_vehicle_at_lock},
         {"drive_help", drive_help},
         {"timing_table", timing_table},
 #endif

@@ -426,14 +426,18 @@ static void read_state(veh *v)
  * to 1200 deg. Explicit at the 0.1 ms sub-step against the rack's own mass,
  * the least on it (3 kg; the EPS pinion DOF and the minivan's rack carry
  * more): omega dt = sqrt(3e7 / 3) 1e-4 = 0.32, inside the stable range with
- * room; 3e3 N s/m damps the bounce (c dt / m = 0.1). Torque-driven weaves and
- * slaloms up to 30 N m run on every vehicle and engine (tests/test_vehicle.c
- * holds one at 10 N m). */
+ * room. 3e4 N s/m damps the bounce against the stop, which couples to the
+ * multibody at its 1 kHz step: with 3e3 N s/m the EV held at lock on the rig
+ * (angle drive, `drive --script static`) rang at some 100 Hz and grew until
+ * the rack was 6 mm past the stop; explicit at the sub-step, c dt / m stays
+ * below 2 down to 1.5 kg. Torque-driven weaves, slaloms, sine-dwells and steps
+ * up to 30 N m run on every vehicle and engine (tests/test_vehicle.c holds
+ * one at 10 N m, tests/test_haptics.c the rig at lock). */
 static void rack_stops(const veh_def *d, steer_substeps_input *ss)
 {
 	ss->stop_travel_m = d->rack_travel_max_m;
 	ss->stop_stiffness_n_m = 3e7;
-	ss->stop_damping_n_s_m = 3e3;
+	ss->stop_damping_n_s_m = 3e4;
 }
 
 static const char *const wheel_name[4] = {"fl", "fr", "rl", "rr"};
