@@ -527,18 +527,23 @@ static double peak_abs(const tr_trace *t, const char *q)
  * assisted wheel at 3400 deg/s into the stop) on both engines: before the
  * stops were stiff its tie rods broke at 6 N m. The minivan (kingpin
  * feedback): before the stops acted there its wheel turned to 1200 deg with
- * the rack held by the multibody's clamp 10 mm past lock. */
+ * the rack held by the multibody's clamp 10 mm past lock. The EV with kingpin
+ * feedback: its manual rack alone on the stops (1.7 kg: the damping capped). */
 static int torque_drive_holds_rack_at_lock(void)
 {
 	static const struct {
 		const char *name;
 		veh_engine eng;
-	} runs[] = {{"eps_car", VEH_ENGINE_MASSLESS},
-	            {"eps_car", VEH_ENGINE_ODE},
-	            {"minivan", VEH_ENGINE_MASSLESS}};
+		int kingpin;
+	} runs[] = {{"eps_car", VEH_ENGINE_MASSLESS, 0},
+	            {"eps_car", VEH_ENGINE_ODE, 0},
+	            {"minivan", VEH_ENGINE_MASSLESS, 1},
+	            {"ev", VEH_ENGINE_MASSLESS, 1}};
 	for (size_t k = 0; k < sizeof runs / sizeof runs[0]; k++) {
 		veh_def d;
 		ENSURE(load(runs[k].name, &d) == 0);
+		if (runs[k].kingpin)
+			d.feedback = VEH_FEEDBACK_KINGPIN;
 		veh_maneuver_def m = veh_maneuver_default_def(VEH_MAN_WEAVE);
 		m.input = VEH_INPUT_TORQUE;
 		m.amplitude = 10.0;
@@ -550,9 +555,9 @@ static int torque_drive_holds_rack_at_lock(void)
 		const double lock_mm = 1e3 * d.rack_travel_max_m;
 		const double rack_mm = 1e3 * peak_abs(t, "rack_pos");
 		const double wheel_deg = peak_abs(t, "steer_angle") / CORE_DEG;
-		printf("%s %s: rack at most %.2f mm (lock %.0f mm), wheel at most %.0f deg\n",
-		       runs[k].name, runs[k].eng == VEH_ENGINE_ODE ? "ode" : "massless", rack_mm,
-		       lock_mm, wheel_deg);
+		printf("%s %s%s: rack at most %.2f mm (lock %.0f mm), wheel at most %.0f deg\n",
+		       runs[k].name, runs[k].eng == VEH_ENGINE_ODE ? "ode" : "massless",
+		       runs[k].kingpin ? " kingpin" : "", rack_mm, lock_mm, wheel_deg);
 		ENSURE(rack_mm > lock_mm);       /* it went to the stop */
 		ENSURE(rack_mm < lock_mm + 5.0); /* and the stop held it */
 		ENSURE(wheel_deg < 720.0);       /* two turns lock to lock at most */
