@@ -168,10 +168,8 @@ int steer_hps_substeps(steer_system *s, const steer_substeps_input *in, steer_ou
 	for (int k = 1; k <= n; k++) {
 		si.sw_angle_rad = steer_substep_angle(in, k);
 		/* kingpin feedback: the stops alone (the road wheels' force is the wheel DOF's) */
-		si.rack_force_n =
-		        rack_feedback
-		                ? in->rack_force_n + steer_rack_stop_force(in, s->q[2], s->qd[2])
-		                : steer_rack_stop_force(in, s->q[2], s->qd[2]);
+		const double stop = steer_rack_stop_force(in, s->q[2], s->qd[2]);
+		si.rack_force_n = rack_feedback ? in->rack_force_n + stop : stop;
 		int rc = CORE_EINVAL;
 		if (CORE_ALWAYS(!(angle && !isfinite(si.sw_angle_rad)) &&
 		                isfinite(si.rack_force_n)))

@@ -168,9 +168,8 @@ static int trace_cost(const char *path, int reps)
 	printf("  the same without recording: CPU min %.1f ms (with the trace %.1f ms: %.1f ms "
 	       "for the 49 channels)\n",
 	       1e3 * best[0], 1e3 * best[1], 1e3 * (best[1] - best[0]));
-	printf("  its 10000-step loop (maneuver, driver, steps, trace): wall min %.1f ms, %.2f us "
-	       "a "
-	       "step (without recording %.1f ms, %.2f us)\n",
+	printf("  its 10000-step loop (maneuver, driver, steps, trace): wall min %.1f ms, "
+	       "%.2f us a step (without recording %.1f ms, %.2f us)\n",
 	       1e3 * loop[1], 1e2 * loop[1], 1e3 * loop[0], 1e2 * loop[0]);
 	return 0;
 }

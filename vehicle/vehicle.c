@@ -227,7 +227,47 @@ veh_create_def veh_create_default_def(void)
 }
 
 static void read_state(veh *v);
-static void rack_stop_rates(double m_kg, double dt_s, double *k_n_m, double *c_n_s_m);
+
+/* The rack's end stops in the housing: a stiff spring-damper beyond
+ * +-rack_travel_max_m (lock), so a driver torque cannot wind the steering past
+ * it. Evaluated by the steering at every sub-step (10 kHz) from its own rack
+ * (steer_substeps), with either feedback; the rates are formed once at create
+ * for the least mass m_kg the stops act on and the sub-step dt_s.
+ *
+ * 3e7 N/m (chosen: the rack's stop washer on the housing) holds the rack a
+ * third of a mm past lock at 10 kN, and within 5 mm where the EPS car's rack,
+ * carrying some 650 kg of the wheels' inertia near lock, hits it at 0.5 m/s (a
+ * 10 N m torque-driven weave spins the assisted wheel at 3400 deg/s). It must:
+ * beyond lock the linkage heads for its toggle point (the steering arm in line
+ * with the tie rod), where the wheels' inertia seen at the rack climbs without
+ * bound (eps_car: 350 kg at 72 mm, 2900 kg at 82 mm, rack_inertia.c), and the
+ * coupled steering and multibody go unstable there. The former 5e4 N/m let a
+ * 6 N m torque-driven weave on eps_car run the rack 6 mm past lock into that
+ * region, where the multibody's tie rods broke (massless and ODE alike); with
+ * kingpin feedback there were no stops at all and the minivan's wheel turned
+ * to 1200 deg. 3e4 N s/m damps the bounce against the stop, which couples to
+ * the multibody at its 1 kHz step: with 3e3 N s/m the EV held at lock on the
+ * rig (angle drive, `drive --script static`) rang at some 100 Hz and grew
+ * until the rack was 6 mm past the stop.
+ *
+ * Both act explicitly at the sub-step, so they are capped where the mass is
+ * light or the sub-step long: omega dt <= 0.5 and c dt / m <= 0.5 (stable
+ * up to 2; steer_def_check already refuses a sub-step past the steering's own
+ * omega dt < 1). The assets are under neither cap (0.1 ms; eps_car 532 kg at
+ * the rack with the wheels at centre, the EV 27, the minivan 29); the EV's
+ * manual rack with kingpin feedback, 1.7 kg, gets 8.4e3 N s/m. Torque-driven
+ * weaves, slaloms, sine-dwells and steps up to 30 N m run on every vehicle and
+ * engine (tests/test_vehicle.c holds one at 10 N m, tests/test_haptics.c the
+ * rig at lock). */
+static void rack_stop_rates(double m_kg, double dt_s, double *k_n_m, double *c_n_s_m)
+{
+	*k_n_m = fmin(3e7, 0.25 * m_kg / (dt_s * dt_s));
+	*c_n_s_m = fmin(3e4, 0.5 * m_kg / dt_s);
+	if (getenv("VEH_DEBUG_PROBE"))
+		fprintf(stderr,
+		        "rack stops: %.2f kg at the rack, sub-step %.3g s: %.3g N/m, %.3g N s/m\n",
+		        m_kg, dt_s, *k_n_m, *c_n_s_m);
+}
 
 /* The steering wheels' inertia seen at the rack over its travel (it grows
  * toward lock as the steering arms turn: 4x on the EPS car): a table in
@@ -413,47 +453,6 @@ static void read_state(veh *v)
 	s->assist_torque_nm = v->so.assist_torque_nm;
 }
 
-/* The rack's end stops in the housing: a stiff spring-damper beyond
- * +-rack_travel_max_m (lock), so a driver torque cannot wind the steering past
- * it. Evaluated by the steering at every sub-step (10 kHz) from its own rack
- * (steer_substeps), with either feedback; the rates are formed once at create
- * for the least mass m_kg the stops act on and the sub-step dt_s.
- *
- * 3e7 N/m (chosen: the rack's stop washer on the housing) holds the rack a
- * third of a mm past lock at 10 kN, and within 5 mm where the EPS car's rack,
- * carrying some 650 kg of the wheels' inertia near lock, hits it at 0.5 m/s (a
- * 10 N m torque-driven weave spins the assisted wheel at 3400 deg/s). It must:
- * beyond lock the linkage heads for its toggle point (the steering arm in line
- * with the tie rod), where the wheels' inertia seen at the rack climbs without
- * bound (eps_car: 350 kg at 72 mm, 2900 kg at 82 mm, rack_inertia.c), and the
- * coupled steering and multibody go unstable there. The former 5e4 N/m let a
- * 6 N m torque-driven weave on eps_car run the rack 6 mm past lock into that
- * region, where the multibody's tie rods broke (massless and ODE alike); with
- * kingpin feedback there were no stops at all and the minivan's wheel turned
- * to 1200 deg. 3e4 N s/m damps the bounce against the stop, which couples to
- * the multibody at its 1 kHz step: with 3e3 N s/m the EV held at lock on the
- * rig (angle drive, `drive --script static`) rang at some 100 Hz and grew
- * until the rack was 6 mm past the stop.
- *
- * Both act explicitly at the sub-step, so they are capped where the mass is
- * light or the sub-step long: omega dt <= 0.5 and c dt / m <= 0.5 (stable
- * up to 2; steer_def_check already refuses a sub-step past the steering's own
- * omega dt < 1). The assets are under neither cap (0.1 ms; eps_car 532 kg at
- * the rack with the wheels at centre, the EV 27, the minivan 29); the EV's
- * manual rack with kingpin feedback, 1.7 kg, gets 8.4e3 N s/m. Torque-driven weaves,
- * slaloms, sine-dwells and steps up to 30 N m run on every vehicle and engine
- * (tests/test_vehicle.c holds one at 10 N m, tests/test_haptics.c the rig at
- * lock). */
-static void rack_stop_rates(double m_kg, double dt_s, double *k_n_m, double *c_n_s_m)
-{
-	*k_n_m = fmin(3e7, 0.25 * m_kg / (dt_s * dt_s));
-	*c_n_s_m = fmin(3e4, 0.5 * m_kg / dt_s);
-	if (getenv("VEH_DEBUG_PROBE"))
-		fprintf(stderr,
-		        "rack stops: %.2f kg at the rack, sub-step %.3g s: %.3g N/m, %.3g N s/m\n",
-		        m_kg, dt_s, *k_n_m, *c_n_s_m);
-}
-
 static const char *const wheel_name[4] = {"fl", "fr", "rl", "rr"};
 
 static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
@@ -470,9 +469,9 @@ static int fail(veh *v, core_err *e, int code, const char *fmt, ...)
 	return core_errorf(e, code, "%s at t = %.3f s: %s", v->def.name, v->st.t_s, msg);
 }
 
-/* How far past lock the rack may go before the run stops: 50 kN on the
- * stops (rack_stop_rates), beyond any driver with assist; half the multibody's
- * margin (veh_build_mb_def: lock + 10 mm). */
+/* How far past lock the rack may go before the run stops: 150 kN on the
+ * stops at full stiffness (rack_stop_rates), beyond any driver with assist;
+ * half the multibody's margin (veh_build_mb_def: lock + 10 mm). */
 #define RACK_PAST_LOCK_M 0.005
 
 static __attribute__((noinline, cold)) int rack_past_lock(veh *v, core_err *e)
@@ -640,17 +639,17 @@ int veh_step(veh *v, const veh_input *in, core_err *e)
 	        .sw_rate_rad_s = si.sw_rate_rad_s,
 	        .driver_torque_nm = si.driver_torque_nm,
 	        .rack_force_n = si.rack_force_n,
+	        .stop_travel_m = d->rack_travel_max_m,
+	        .stop_stiffness_n_m = v->stop_k_n_m,
+	        .stop_damping_n_s_m = v->stop_c_n_s_m,
 	};
-	ss.stop_travel_m = d->rack_travel_max_m;
-	ss.stop_stiffness_n_m = v->stop_k_n_m;
-	ss.stop_damping_n_s_m = v->stop_c_n_s_m;
 	int bad_substep;
 	if (steer_substeps(&v->steer, &ss, &v->so, &bad_substep) != CORE_OK)
 		return fail(v, e, CORE_ENUM,
 		            "steering system: a state went non-finite (sub-step %d)", bad_substep);
-	/* the end stops hold the rack within 1-2 mm of lock at 10 kN (rack_stop_rates):
-	 * further out an input is forcing it through them, and the linkage nears
-	 * its toggle point, so the run stops here with the cause */
+	/* the end stops hold the rack a third of a mm past lock at 10 kN
+	 * (rack_stop_rates): further out an input is forcing it through them, and
+	 * the linkage nears its toggle point, so the run stops here with the cause */
 	if (__builtin_expect(fabs(v->so.rack_pos_m) > d->rack_travel_max_m + RACK_PAST_LOCK_M, 0))
 		return rack_past_lock(v, e);
 	v->prev_angle_cmd = a1;
